@@ -1,0 +1,123 @@
+"""Job files: defaults, unit conversion at the edge, and one clear error per bad field."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from nurbsplan.errors import InvalidInputError
+from nurbsplan.jobs import MAX_JOB_FILE_BYTES, load_job, paper_job, parse_job
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "job.toml"
+
+
+def _job(tmp_path: Path, text: str, name: str = "job.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_empty_job_is_the_paper_scenario(tmp_path: Path) -> None:
+    job = load_job(_job(tmp_path, ""))
+    paper = paper_job()
+    assert job.path.builtin == "star"
+    assert_allclose(job.placement.origin, paper.placement.origin)
+    assert job.limits.acceleration == paper.limits.acceleration == pytest.approx(0.5)
+    assert job.limits.jerk == pytest.approx(20.0)
+    assert job.planner.sample_time == 1e-3
+
+
+def test_units_are_converted_once(tmp_path: Path) -> None:
+    job = load_job(_job(tmp_path, """
+[placement]
+origin_mm = [900, 100, 700]
+rpy_deg = [0, 0, 90]
+[limits]
+acceleration_mm_s2 = 250
+jerk_mm_s3 = 10000
+[robot.limits]
+acceleration_deg_s2 = 180
+"""))
+    assert_allclose(job.placement.origin, [0.9, 0.1, 0.7], rtol=1e-15)
+    assert_allclose(job.placement.rpy, [0, 0, math.pi / 2], rtol=1e-15)
+    assert job.limits.acceleration == pytest.approx(0.25, rel=1e-15)
+    assert job.robot.acceleration is not None
+    assert_allclose(job.robot.acceleration, np.full(6, math.pi), rtol=1e-15)
+
+
+def test_inline_curve(tmp_path: Path) -> None:
+    job = load_job(_job(tmp_path, """
+[path]
+degree = 1
+knots = [0, 0, 1, 1]
+control_points_mm = [[0, 0], [100, 0]]
+"""))
+    assert job.path.inline is not None
+    assert_allclose(job.path.inline["control_points"], [[0, 0], [0.1, 0]])
+    assert_allclose(job.path.inline["weights"], [1, 1])
+
+
+def test_relative_files_are_taken_from_the_job_folder(tmp_path: Path) -> None:
+    job = load_job(_job(tmp_path, '[path]\nfile = "part.dxf"\nspline = 2\n'))
+    assert job.path.file == tmp_path / "part.dxf"
+    assert job.path.spline == 2
+
+
+BAD = [
+    ("[limits]\nacceleration_mm_s2 = -5\n", "limits.acceleration_mm_s2 = -5: expected a number > 0"),
+    ("[limits]\njerk_mm_s3 = 'fast'\n", "limits.jerk_mm_s3 = 'fast': expected a number"),
+    ("[limits]\nacceleration = 5\n", "unknown field 'limits.acceleration': did you mean"),
+    ("[planner]\nmode = 'fastest'\n", "planner.mode = 'fastest': expected one of 'constant'"),
+    ("[planner]\nsample_time_s = 0\n", "planner.sample_time_s = 0: expected a number > 0"),
+    ("[placement]\norigin_mm = [1, 2]\n", "placement.origin_mm = [1, 2]: expected a list of 3"),
+    ("[placement]\norigin_mm = [1, 2, nan]\n", "placement.origin_mm[2] = nan: expected a finite"),
+    ("[robot]\npreset = 'kr6'\n", "robot.preset = 'kr6': expected one of 'kr16_2'"),
+    ("[robot.limits]\njerk_deg_s3 = [1, 2, 3]\n", "robot.limits.jerk_deg_s3 = [1, 2, 3]"),
+    ("[robot.limits]\nvelocity_deg_s = 0\n", "robot.limits.velocity_deg_s[0] = 0"),
+    ("schema = 2\n", "schema = 2: expected 1"),
+    ("colour = 'red'\n", "unknown field 'colour'"),
+    ("path = 3\n", "path = 3: expected a table"),
+    ("[path]\nbuiltin = 'moon'\n", "path.builtin = 'moon': expected one of 'star'"),
+    ("[path]\nbuiltin = 'star'\nfile = 'x.dxf'\n", "give only one of builtin, file"),
+    ("[path]\ndegree = 3\nknots = [0, 1]\n", "path.control_points_mm is missing"),
+    ("[simulation]\nsubsteps = 0\n", "simulation.substeps = 0: expected a whole number >= 1"),
+    ("[simulation]\nenabled = 'yes'\n", "simulation.enabled = 'yes': expected true or false"),
+    ("[planner]\nfeedrate_bounds_mm_s = [100, 10]\n", "expected [low, high]"),
+    ("[robot]\nurdf = 'r.urdf'\n", "robot.opw is missing"),
+    ("[robot.limits]\nlower_deg = 10\nupper_deg = 5\n", "lower_deg[0] = 10"),
+    ("this is not toml", "malformed TOML"),
+]
+
+
+@pytest.mark.parametrize(("text", "message"), BAD)
+def test_bad_fields_name_file_field_value_expectation(
+    tmp_path: Path, text: str, message: str
+) -> None:
+    path = _job(tmp_path, text)
+    with pytest.raises(InvalidInputError) as info:
+        load_job(path)
+    assert message in str(info.value)
+    if "malformed" not in message:
+        assert str(info.value).startswith(str(path))
+
+
+def test_missing_and_oversized_files(tmp_path: Path) -> None:
+    with pytest.raises(InvalidInputError, match="no such job file"):
+        load_job(tmp_path / "absent.toml")
+    big = tmp_path / "big.toml"
+    big.write_text("# " + "x" * MAX_JOB_FILE_BYTES)
+    with pytest.raises(InvalidInputError, match="expected at most"):
+        load_job(big)
+
+
+def test_json_jobs(tmp_path: Path) -> None:
+    job = load_job(_job(tmp_path, '{"limits": {"jerk_mm_s3": 1000}}', "job.json"))
+    assert job.limits.jerk == pytest.approx(1.0)
+
+
+def test_parse_job_is_pure() -> None:
+    assert parse_job({}, "<inline>", Path(".")).path.builtin == "star"
