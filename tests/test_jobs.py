@@ -121,3 +121,13 @@ def test_json_jobs(tmp_path: Path) -> None:
 
 def test_parse_job_is_pure() -> None:
     assert parse_job({}, "<inline>", Path(".")).path.builtin == "star"
+
+
+def test_annotated_example_loads_and_matches_the_paper() -> None:
+    job = load_job(EXAMPLE)
+    paper = paper_job()
+    assert job.name == "star-on-kr16"
+    assert_allclose(job.placement.origin, paper.placement.origin)
+    assert job.limits == paper.limits
+    assert job.robot.jerk is not None
+    assert_allclose(job.robot.jerk, np.radians(np.full(6, 1500.0)))
