@@ -1,0 +1,446 @@
+"""Closed-form kinematics of ortho-parallel 6R arms with a spherical wrist (OPW).
+
+Source: M. Brandstötter, A. Angerer and M. Hofbaur, "An Analytical Solution of the Inverse
+Kinematics Problem of Industrial Serial Manipulators with an Ortho-parallel Basis and a
+Spherical Wrist", Austrian Robotics Workshop 2014 (cited as [B14] below).
+
+Conventions
+-----------
+The robot's joint angles ``q`` (those of its URDF and controller) map to the angles ``theta`` of
+[B14] by ``theta_i = sign_corrections_i * q_i - offsets_i`` and back by
+``q_i = sign_corrections_i * (theta_i + offsets_i)``. At ``theta = 0`` the arm points straight
+up: joint 1 turns about the base z axis, joints 2 and 3 about the y axis of the frame turned by
+joint 1, joint 4 about the forearm, joint 5 about the wrist's y axis and joint 6 about the
+flange z axis; the flange frame is then aligned with the base frame. With
+``theta23 = theta2 + theta3`` the wrist centre is, in the frame turned by joint 1,
+
+    x = a1 + c2 sin(theta2) + c3 sin(theta23) + a2 cos(theta23),   y = b,
+    z = c1 + c2 cos(theta2) + c3 cos(theta23) - a2 sin(theta23),
+
+and the flange lies ``c4`` further along the flange z axis. The flange orientation is
+``Rz(theta1) Ry(theta23) Rz(theta4) Ry(theta5) Rz(theta6)``. In this convention the KUKA KR 16-2
+has ``a2 = +0.035 m``: its joint-4 axis lies 35 mm *below* joint 3 in the URDF's zero pose (arm
+horizontal), which is +x once the arm points up (checked against the URDF through Pinocchio in
+``tests/test_opw.py``; some publications write ``-0.035`` for another sign of a2).
+
+Solution slots
+--------------
+:func:`opw_inverse` returns the 8 solutions in the slots ``slot = 4 w + 2 h + e`` (the order of
+rs-opw-kinematics, so slots compare one to one with py-opw-kinematics):
+
+- ``h`` (shoulder): 0 has ``theta1 = atan2(cy, cx) - atan2(b, rho)`` (arm in front of the
+  joint-1 axis, reaching towards the wrist centre), 1 has the arm reaching back over the axis;
+- ``e`` (elbow): 0 has ``theta3 = +acos(..) - atan2(a2, c3)``, 1 the negative root;
+- ``w`` (wrist): 0 has ``theta5 >= 0``, 1 has ``theta5 <= 0`` (the flipped wrist).
+
+The flags of :class:`OpwSolutions` say what these mean geometrically: ``elbow_up`` is true when
+the elbow (joint-3 axis) lies above the line from the shoulder (joint-2 axis) to the wrist centre,
+seen in the arm plane with the horizontal axis pointing from joint 1 towards the wrist centre;
+that is ``e == 0`` in front and ``e == 1`` at the back.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nurbsplan.errors import InvalidInputError
+
+FloatArray = NDArray[np.float64]
+
+#: An ``acos`` argument up to this far outside [-1, 1] is taken as the boundary value (a pose
+#: exactly on the workspace boundary, up to round-off); beyond it the branch does not exist.
+ACOS_SLACK = 1e-12
+#: Largest accepted deviation of a pose's rotation block from orthonormality (max |R^T R - I|).
+ORTHONORMAL_ATOL = 1e-6
+
+_TWO_PI = 2.0 * np.pi
+_SHOULDERS = np.array([0, 1])
+_ELBOWS = np.array([0, 1])
+_WRIST_FLIP = np.array([0, 1])
+_SLOTS = np.arange(8)
+#: Configuration flags of the 8 slots (see the module docstring).
+SLOT_FRONT = (_SLOTS >> 1) & 1 == 0
+SLOT_WRIST_FLIPPED = (_SLOTS >> 2) == 1
+SLOT_ELBOW_UP = ((_SLOTS & 1) == 0) == SLOT_FRONT
+
+
+@dataclass(frozen=True, eq=False)
+class OpwParameters:
+    """The seven OPW lengths of [B14] plus the map between its angles and the robot's.
+
+    Parameters
+    ----------
+    a1, a2, b, c1, c2, c3, c4 : float
+        Lengths in m (see the module docstring for the geometry). ``c2`` (upper arm) must be
+        positive and the forearm ``k = hypot(a2, c3)`` nonzero.
+    offsets : array_like, shape (6,)
+        Joint offsets in rad: ``theta_i = sign_corrections_i * q_i - offsets_i``.
+    sign_corrections : array_like, shape (6,)
+        +1 or -1 per joint.
+    """
+
+    a1: float
+    a2: float
+    b: float
+    c1: float
+    c2: float
+    c3: float
+    c4: float
+    offsets: FloatArray
+    sign_corrections: FloatArray
+
+    def __post_init__(self) -> None:
+        for name in ("a1", "a2", "b", "c1", "c2", "c3", "c4"):
+            value = getattr(self, name)
+            try:
+                number = float(value)
+            except (TypeError, ValueError):
+                raise InvalidInputError(
+                    f"OPW parameter {name} is {value!r}; expected a finite length in m"
+                ) from None
+            if not np.isfinite(number):
+                raise InvalidInputError(
+                    f"OPW parameter {name} is {number}; expected a finite length in m"
+                )
+            object.__setattr__(self, name, number)
+        if self.c2 <= 0.0:
+            raise InvalidInputError(f"OPW parameter c2 is {self.c2} m; expected > 0")
+        if np.hypot(self.a2, self.c3) <= 0.0:
+            raise InvalidInputError("OPW parameters a2 and c3 are both 0; expected a forearm")
+        offsets = _vector6("offsets", self.offsets)
+        signs = _vector6("sign_corrections", self.sign_corrections)
+        bad = np.flatnonzero(np.abs(np.abs(signs) - 1.0) > 0.0)
+        if bad.size:
+            raise InvalidInputError(
+                f"sign_corrections[{bad[0]}] is {signs[bad[0]]}; expected +1 or -1"
+            )
+        object.__setattr__(self, "offsets", offsets)
+        object.__setattr__(self, "sign_corrections", signs)
+
+    @property
+    def forearm(self) -> float:
+        """Distance ``k = hypot(a2, c3)`` from joint 3 to the wrist centre in m."""
+        return float(np.hypot(self.a2, self.c3))
+
+
+def _vector6(name: str, value: ArrayLike) -> FloatArray:
+    array = np.array(value, dtype=float)
+    if array.shape != (6,) or not np.all(np.isfinite(array)):
+        raise InvalidInputError(f"{name} is {value!r}; expected 6 finite numbers")
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """One of the 8 arm configurations (see the module docstring for the meaning of each flag).
+
+    Parameters
+    ----------
+    front : bool
+        Arm in front of the joint-1 axis (True) or reaching back over it (False).
+    elbow_up : bool
+        Elbow above the shoulder-to-wrist line.
+    wrist_flipped : bool
+        ``theta5 < 0`` (for the KR 16-2: A5 < 0).
+    """
+
+    front: bool = True
+    elbow_up: bool = True
+    wrist_flipped: bool = False
+
+    @property
+    def slot(self) -> int:
+        """Index 0..7 of this configuration in :attr:`OpwSolutions.q`."""
+        shoulder = 0 if self.front else 1
+        elbow = 0 if self.front == self.elbow_up else 1
+        return 4 * int(self.wrist_flipped) + 2 * shoulder + elbow
+
+    @classmethod
+    def from_slot(cls, slot: int) -> Configuration:
+        """The configuration stored in ``slot`` (0..7)."""
+        if not 0 <= int(slot) < 8:
+            raise InvalidInputError(f"slot is {slot}; expected 0..7")
+        return cls(
+            front=bool(SLOT_FRONT[slot]),
+            elbow_up=bool(SLOT_ELBOW_UP[slot]),
+            wrist_flipped=bool(SLOT_WRIST_FLIPPED[slot]),
+        )
+
+    def __str__(self) -> str:
+        return (
+            f"{'front' if self.front else 'back'}, elbow {'up' if self.elbow_up else 'down'}, "
+            f"wrist {'flipped' if self.wrist_flipped else 'not flipped'}"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class OpwSolutions:
+    """All 8 inverse-kinematics solutions of a batch of poses.
+
+    Attributes
+    ----------
+    q : ndarray, shape (n, 8, 6)
+        Joint angles in rad, each wrapped to [-pi, pi); NaN rows where a branch does not exist.
+    valid : ndarray of bool, shape (n, 8)
+        The branch exists (the wrist centre is reachable by that shoulder/elbow choice).
+    front, elbow_up, wrist_flipped : ndarray of bool, shape (8,)
+        Configuration flags of each slot.
+    """
+
+    q: FloatArray
+    valid: NDArray[np.bool_]
+    front: NDArray[np.bool_]
+    elbow_up: NDArray[np.bool_]
+    wrist_flipped: NDArray[np.bool_]
+
+
+def _joint_batch(q: ArrayLike) -> tuple[FloatArray, bool]:
+    array = np.asarray(q, dtype=float)
+    single = array.ndim == 1
+    array = np.atleast_2d(array)
+    if array.ndim != 2 or array.shape[1] != 6:
+        raise InvalidInputError(f"q has shape {np.shape(q)}; expected (n, 6) or (6,)")
+    if not np.all(np.isfinite(array)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(array), axis=1))[0])
+        raise InvalidInputError(f"q[{bad}] is {array[bad]}; expected finite joint angles")
+    return array, single
+
+
+def _pose_batch(poses: ArrayLike) -> tuple[FloatArray, bool]:
+    array = np.asarray(poses, dtype=float)
+    single = array.ndim == 2
+    if single:
+        array = array[None]
+    if array.ndim != 3 or array.shape[1:] != (4, 4):
+        raise InvalidInputError(f"poses has shape {np.shape(poses)}; expected (n, 4, 4)")
+    finite = np.all(np.isfinite(array), axis=(1, 2))
+    if not np.all(finite):
+        bad = int(np.flatnonzero(~finite)[0])
+        raise InvalidInputError(f"poses[{bad}] is not finite; expected a rigid transform")
+    rot = array[:, :3, :3]
+    # The six distinct entries of R^T R - I, from the (n,) columns (reductions over the short
+    # axis or einsum are several times slower for large n).
+    col = [[rot[:, i, j] for i in range(3)] for j in range(3)]
+
+    def dot(a: int, b: int) -> FloatArray:
+        result: FloatArray = col[a][0] * col[b][0] + col[a][1] * col[b][1] + col[a][2] * col[b][2]
+        return result
+
+    error = np.abs(dot(0, 0) - 1.0)
+    for a, b, target in ((1, 1, 1.0), (2, 2, 1.0), (0, 1, 0.0), (0, 2, 0.0), (1, 2, 0.0)):
+        np.maximum(error, np.abs(dot(a, b) - target), out=error)
+    bad_rot = np.flatnonzero(error > ORTHONORMAL_ATOL)
+    if bad_rot.size:
+        k = int(bad_rot[0])
+        raise InvalidInputError(
+            f"poses[{k}] has a rotation block with max |R^T R - I| = {error[k]:.3g}; "
+            f"expected an orthonormal rotation (within {ORTHONORMAL_ATOL})"
+        )
+    return array, single
+
+
+def opw_theta(params: OpwParameters, q: FloatArray) -> FloatArray:
+    """Angles of [B14], ``theta = sign_corrections * q - offsets``; shape of ``q`` (..., 6)."""
+    result: FloatArray = q * params.sign_corrections - params.offsets
+    return result
+
+
+def opw_forward(params: OpwParameters, q: ArrayLike) -> FloatArray:
+    """Flange poses in the base frame from joint angles (closed form, [B14] Sec. 2).
+
+    Parameters
+    ----------
+    params : OpwParameters
+    q : array_like, shape (n, 6) or (6,)
+        Joint angles in rad.
+
+    Returns
+    -------
+    ndarray, shape (n, 4, 4) or (4, 4)
+        Homogeneous flange poses (m).
+    """
+    joints, single = _joint_batch(q)
+    th = opw_theta(params, joints)
+    c = np.cos(th)
+    s = np.sin(th)
+    th23 = th[:, 1] + th[:, 2]
+    c23, s23 = np.cos(th23), np.sin(th23)
+    x1 = params.a1 + params.c2 * s[:, 1] + params.c3 * s23 + params.a2 * c23
+    z1 = params.c1 + params.c2 * c[:, 1] + params.c3 * c23 - params.a2 * s23
+    r0c = np.zeros((len(th), 3, 3))
+    r0c[:, 0, 0] = c[:, 0] * c23
+    r0c[:, 0, 1] = -s[:, 0]
+    r0c[:, 0, 2] = c[:, 0] * s23
+    r0c[:, 1, 0] = s[:, 0] * c23
+    r0c[:, 1, 1] = c[:, 0]
+    r0c[:, 1, 2] = s[:, 0] * s23
+    r0c[:, 2, 0] = -s23
+    r0c[:, 2, 2] = c23
+    c4, s4, c5, s5, c6, s6 = c[:, 3], s[:, 3], c[:, 4], s[:, 4], c[:, 5], s[:, 5]
+    rce = np.empty((len(th), 3, 3))
+    rce[:, 0, 0] = c4 * c5 * c6 - s4 * s6
+    rce[:, 0, 1] = -c4 * c5 * s6 - s4 * c6
+    rce[:, 0, 2] = c4 * s5
+    rce[:, 1, 0] = s4 * c5 * c6 + c4 * s6
+    rce[:, 1, 1] = -s4 * c5 * s6 + c4 * c6
+    rce[:, 1, 2] = s4 * s5
+    rce[:, 2, 0] = -s5 * c6
+    rce[:, 2, 1] = s5 * s6
+    rce[:, 2, 2] = c5
+    pose = np.zeros((len(th), 4, 4))
+    pose[:, :3, :3] = r0c @ rce
+    pose[:, 0, 3] = c[:, 0] * x1 - s[:, 0] * params.b
+    pose[:, 1, 3] = s[:, 0] * x1 + c[:, 0] * params.b
+    pose[:, 2, 3] = z1
+    pose[:, :3, 3] += params.c4 * pose[:, :3, 2]
+    pose[:, 3, 3] = 1.0
+    return pose[0] if single else pose
+
+
+def _acos(x: FloatArray) -> FloatArray:
+    clipped = np.where(np.abs(x) <= 1.0 + ACOS_SLACK, np.clip(x, -1.0, 1.0), np.nan)
+    return np.arccos(clipped)
+
+
+def _theta_solutions(
+    params: OpwParameters,
+    poses: FloatArray,
+    shoulders: NDArray[np.int_],
+    elbows: NDArray[np.int_],
+    flips: NDArray[np.int_],
+) -> FloatArray:
+    """[B14] Sec. 3 for every combination of the given shoulder, elbow and wrist choices.
+
+    Returns theta of shape (n, len(flips) * len(shoulders) * len(elbows), 6) with the index
+    ``(w * len(shoulders) + h) * len(elbows) + e``; NaN rows where the branch does not exist.
+    Angles are not wrapped. Transcendental calls are the cost here, so each is made once per
+    distinct value: the flipped wrist is the unflipped one turned by pi ([B14] Eq. 11).
+    """
+    rot = poses[:, :3, :3]
+    centre = poses[:, :3, 3] - params.c4 * rot[:, :, 2]
+    cx, cy, cz = centre[:, 0:1], centre[:, 1:2], centre[:, 2:3]
+    back = shoulders == 1
+    with np.errstate(invalid="ignore"):
+        rho = np.sqrt(cx * cx + cy * cy - params.b * params.b)  # NaN: inside the b-cylinder
+        phi = np.arctan2(cy, cx)
+        if params.b != 0.0:
+            beta = np.arctan2(params.b, rho)
+            theta1 = np.where(back, phi + beta - np.pi, phi - beta)  # (n, ms)
+        else:
+            theta1 = np.where(back, phi - np.pi, phi)
+        # Horizontal distance from the shoulder (joint-2 axis) to the wrist centre, in the
+        # direction the arm faces: nx1 in front, -(nx1 + 2 a1) at the back ([B14] Eq. 6).
+        reach = np.where(back, -(rho + params.a1), rho - params.a1)
+        dz = cz - params.c1
+        s_sq = reach * reach + dz * dz
+        k = params.forearm
+        alpha = np.arctan2(reach, dz)
+        gamma = _acos((s_sq + params.c2**2 - k * k) / (2.0 * np.sqrt(s_sq) * params.c2))
+        delta = _acos((s_sq - params.c2**2 - k * k) / (2.0 * params.c2 * k))
+    theta1 = np.where(np.isnan(gamma + delta), np.nan, theta1)
+    root = np.where(elbows == 0, 1.0, -1.0)
+    n = len(poses)
+    theta2 = (alpha[:, :, None] - root * gamma[:, :, None]).reshape(n, -1)  # (n, ma)
+    theta3 = (root * delta[:, :, None] - np.arctan2(params.a2, params.c3)).reshape(n, -1)
+    me = len(elbows)
+    c1 = np.repeat(np.cos(theta1), me, axis=1)
+    s1 = np.repeat(np.sin(theta1), me, axis=1)
+    theta1 = np.repeat(theta1, me, axis=1)
+    th23 = theta2 + theta3
+    c23, s23 = np.cos(th23), np.sin(th23)
+    # Rce = Ry(-theta23) Rz(-theta1) R = Rz(theta4) Ry(theta5) Rz(theta6) (ZYZ angles).
+    # m0 = row 0 of Rz(-theta1) R; eij = entries of Rce.
+    r = rot[:, :, :, None]  # r[:, i, j] is (n, 1) for broadcasting against (n, ma)
+    m00 = c1 * r[:, 0, 0] + s1 * r[:, 1, 0]
+    m01 = c1 * r[:, 0, 1] + s1 * r[:, 1, 1]
+    m02 = c1 * r[:, 0, 2] + s1 * r[:, 1, 2]
+    e00 = c23 * m00 - s23 * r[:, 2, 0]
+    e01 = c23 * m01 - s23 * r[:, 2, 1]
+    e02 = c23 * m02 - s23 * r[:, 2, 2]
+    e10 = c1 * r[:, 1, 0] - s1 * r[:, 0, 0]
+    e11 = c1 * r[:, 1, 1] - s1 * r[:, 0, 1]
+    e12 = c1 * r[:, 1, 2] - s1 * r[:, 0, 2]
+    e22 = s23 * m02 + c23 * r[:, 2, 2]
+    sin5 = np.sqrt(e02 * e02 + e12 * e12)
+    singular = sin5 == 0.0
+    theta4 = np.where(singular, 0.0, np.arctan2(e12, e02))
+    theta5 = np.arctan2(sin5, e22)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c4 = np.where(singular, 1.0, e02 / sin5)
+        s4 = np.where(singular, 0.0, e12 / sin5)
+    # theta6 from row 1 of Rz(-theta4) Rce = Ry(theta5) Rz(theta6) = (sin6, cos6, 0): unlike
+    # the last row of Rce, this stays consistent with theta4 at and near theta5 = 0, so the
+    # pose is reproduced to round-off even at the wrist singularity.
+    theta6 = np.arctan2(c4 * e10 - s4 * e00, c4 * e11 - s4 * e01)
+    out = np.empty((n, len(flips), theta1.shape[1], 6))
+    flipped = (flips == 1)[None, :, None]
+    out[..., 0] = theta1[:, None]
+    out[..., 1] = theta2[:, None]
+    out[..., 2] = theta3[:, None]
+    out[..., 3] = theta4[:, None] + np.where(flipped, np.pi, 0.0)
+    out[..., 4] = theta5[:, None] * np.where(flipped, -1.0, 1.0)
+    out[..., 5] = theta6[:, None] + np.where(flipped, np.pi, 0.0)
+    return out.reshape(n, -1, 6)
+
+
+def _joints_from_theta(params: OpwParameters, theta: FloatArray) -> FloatArray:
+    """``q = sign_corrections * (theta + offsets)`` wrapped to [-pi, pi), in place in theta.
+
+    In-place floor arithmetic: np.remainder and fresh temporaries cost several times more.
+    """
+    theta += params.offsets
+    theta *= params.sign_corrections
+    turns = theta * (1.0 / _TWO_PI)
+    turns += 0.5
+    np.floor(turns, out=turns)
+    turns *= _TWO_PI
+    theta -= turns
+    return theta
+
+
+def opw_inverse(params: OpwParameters, poses: ArrayLike) -> OpwSolutions:
+    """All 8 inverse-kinematics solutions of flange poses, vectorised over poses ([B14] Sec. 3).
+
+    Parameters
+    ----------
+    params : OpwParameters
+    poses : array_like, shape (n, 4, 4) or (4, 4)
+        Flange poses in the base frame (m).
+
+    Returns
+    -------
+    OpwSolutions
+        ``q`` of shape (n, 8, 6) in rad (wrapped to [-pi, pi)), ``valid`` (n, 8) and the
+        per-slot configuration flags. A single pose gives n = 1. Joint limits are not applied.
+    """
+    array, _ = _pose_batch(poses)
+    theta = _theta_solutions(params, array, _SHOULDERS, _ELBOWS, _WRIST_FLIP)
+    q = _joints_from_theta(params, theta)
+    return OpwSolutions(
+        q=q,
+        valid=~np.isnan(q[..., 0]),
+        front=SLOT_FRONT.copy(),
+        elbow_up=SLOT_ELBOW_UP.copy(),
+        wrist_flipped=SLOT_WRIST_FLIPPED.copy(),
+    )
+
+
+def opw_inverse_branch(params: OpwParameters, poses: ArrayLike, slot: int) -> FloatArray:
+    """The solution in one slot (0..7) for every pose: cheaper than :func:`opw_inverse`.
+
+    Returns
+    -------
+    ndarray, shape (n, 6)
+        Joint angles in rad wrapped to [-pi, pi); NaN rows where that branch does not exist.
+    """
+    config = Configuration.from_slot(slot)
+    array, _ = _pose_batch(poses)
+    shoulder = np.array([(slot >> 1) & 1])
+    elbow = np.array([slot & 1])
+    flip = np.array([int(config.wrist_flipped)])
+    theta = _theta_solutions(params, array, shoulder, elbow, flip)
+    return _joints_from_theta(params, theta[:, 0])
