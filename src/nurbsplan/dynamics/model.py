@@ -213,7 +213,7 @@ def build_pinocchio_model(spec: DynamicsModel) -> pin.Model:
         model.inertias[i + 1] = pin.Inertia(
             inertia.mass * s, inertia.lever.copy(), inertia.inertia * s
         )
-    if spec.payload is not None and spec.payload.mass > 0.0:
+    if spec.payload is not None:
         if not model.existFrame(FLANGE_FRAME):
             raise InvalidInputError(
                 f"URDF {spec.urdf_path} has no frame {FLANGE_FRAME!r} to attach the payload to"
