@@ -15,7 +15,7 @@ from nurbsplan.dynamics.rigid_body import Dynamics
 from nurbsplan.errors import InvalidInputError, UnreachableError
 
 OFFSET_IK_TOL = 1e-12
-"""Pose residual (m, and rad times 1 m) at which the offset-start Newton iteration stops."""
+"""Pose residual (m, and rad times 1 m) after which one last Newton step is taken."""
 
 OFFSET_IK_MAX_ITERATIONS = 50
 """Newton iterations allowed for the offset start pose (it converges in 3-5 from q_d(0))."""
@@ -97,10 +97,11 @@ def offset_start(
         pin.framesForwardKinematics(dyn.model, dyn.data, q)
         current = dyn.data.oMf[frame]
         error = pin.log6(current.actInv(flange_target)).vector
-        if np.linalg.norm(error) < OFFSET_IK_TOL:
-            return q
+        converged = np.linalg.norm(error) < OFFSET_IK_TOL
         jac = pin.computeFrameJacobian(dyn.model, dyn.data, q, frame, pin.ReferenceFrame.LOCAL)
         q = q + np.linalg.solve(jac, error)
+        if converged:  # one more (quadratically convergent) step takes it to round-off
+            return q
     raise UnreachableError(
         f"no joint position puts the TCP at the start offset {offset.tolist()} m "
         f"(Newton did not converge in {OFFSET_IK_MAX_ITERATIONS} iterations from {q_desired})"
