@@ -6,9 +6,8 @@ handling after Lewis and Torczon ("Pattern search algorithms for bound constrain
 minimization", SIAM J. Optim. 9, 1999), and the nonlinear-constraint rule of Audet and Dennis
 ("Mesh adaptive direct search algorithms for constrained optimization", SIAM J. Optim. 17, 2006,
 the extreme barrier). It is the algorithm of MATLAB's ``patternsearch`` with its
-``GPSPositiveBasis2N``
-poll, which the paper used; that solver handles nonlinear constraints with an augmented
-Lagrangian instead, see *Constraint handling* below for why this one does not.
+``GPSPositiveBasis2N`` poll, which the paper used; that solver handles nonlinear constraints with
+an augmented Lagrangian instead, see *Constraint handling* below for why this one does not.
 
 Iteration
 ---------
