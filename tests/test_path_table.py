@@ -1,0 +1,84 @@
+"""Joint-path table: exact on polynomials it can represent, accurate against analytic paths,
+self-refining, and refusing a source it cannot tabulate."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from nurbsplan import InvalidInputError
+from nurbsplan.optimize.path_table import TABLE_RTOL, PathDerivatives, tabulate_path
+
+K = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+
+
+def _sines(s: np.ndarray) -> PathDerivatives:
+    x = np.asarray(s)[:, None] * K
+    return np.sin(x), K * np.cos(x), -(K**2) * np.sin(x), -(K**3) * np.cos(x)
+
+
+def _poly(coeffs: np.ndarray):  # noqa: ANN202
+    """q_d(s) = sum_j coeffs[j, d] s^j and its three derivatives, by numpy.polynomial."""
+    from numpy.polynomial import polynomial as P
+
+    def source(s: np.ndarray) -> PathDerivatives:
+        out = []
+        for k in range(4):
+            ck = P.polyder(coeffs, k, axis=0) if k else coeffs
+            out.append(P.polyval(np.asarray(s), ck).T)
+        return out[0], out[1], out[2], out[3]
+
+    return source
+
+
+def test_degree_six_polynomial_is_reproduced_to_round_off() -> None:
+    # q of degree 6 lies in the degree-7 piece; q1 (degree 5) in the degree-5 piece: both exact.
+    rng = np.random.default_rng(3)
+    coeffs = rng.standard_normal((7, 6))
+    source = _poly(coeffs)
+    table = tabulate_path(source, 0.8, nodes=9)
+    assert table.s_nodes.size == 9  # no refinement needed
+    s = rng.uniform(0.0, 0.8, 500)
+    for got, want in zip(table.evaluate(s), source(s), strict=True):
+        assert_allclose(got, want, rtol=0, atol=1e-12 * np.max(np.abs(want)))  # round-off
+
+
+def test_analytic_sines_within_the_declared_tolerance() -> None:
+    table = tabulate_path(_sines, 1.0, nodes=5)
+    assert table.s_nodes.size > 5  # it refined
+    assert np.all(table.midpoint_error <= TABLE_RTOL)
+    s = np.random.default_rng(5).uniform(0.0, 1.0, 2000)
+    s[:2] = [0.0, 1.0]  # both ends
+    got, want = table.evaluate(s), _sines(s)
+    for k in range(4):
+        scale = np.max(np.abs(want[k]))
+        # midpoints are the worst places of a two-point Hermite; allow 2x for other points
+        assert np.max(np.abs(got[k] - want[k])) <= 2 * TABLE_RTOL * scale
+
+
+def test_nodes_are_interpolated() -> None:
+    table = tabulate_path(_sines, 1.0)
+    got, want = table.evaluate(table.s_nodes), _sines(table.s_nodes)
+    for k in range(4):
+        assert_allclose(got[k], want[k], rtol=0, atol=1e-12 * np.max(np.abs(want[k])))
+
+
+def test_kinked_source_is_refused() -> None:
+    def kink(s: np.ndarray) -> PathDerivatives:
+        x = np.asarray(s)[:, None] - 0.37
+        z = np.zeros_like(x)
+        return np.abs(x) ** 3.5, 3.5 * np.sign(x) * np.abs(x) ** 2.5, z, z
+
+    with pytest.raises(InvalidInputError, match="no longer shrinks"):
+        tabulate_path(kink, 1.0, nodes=9)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "word"),
+    [({"length": 0.0}, "length"), ({"nodes": 1}, "nodes"), ({"rtol": -1.0}, "rtol")],
+)
+def test_bad_arguments(kwargs: dict[str, float], word: str) -> None:
+    args = {"length": 1.0, **kwargs}
+    with pytest.raises(InvalidInputError, match=word):
+        tabulate_path(_sines, **args)  # type: ignore[arg-type]
