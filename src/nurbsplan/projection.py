@@ -104,8 +104,8 @@ def closest_point(
     points : array_like, shape (m, 3), (m, 2), (3,) or (2,)
         Points in metres (2-D points lie in z = 0).
     arc : ArcLength, optional
-        The curve's arc-length table; with ``u_hint`` it turns ``window_m`` into exact
-        parameter windows (without it the local speed ``|C'(u_hint)|`` is used).
+        The curve's arc-length table; with ``u_hint`` it turns ``window_m`` into parameter
+        windows (by interpolating the table; without it, by the local speed ``|C'(u_hint)|``).
     u_hint : array_like, shape (m,), optional
         A parameter near each point's foot point, restricting the coarse search to a window.
     window_m : float
@@ -200,9 +200,11 @@ def _hinted(
     """
     u_min, u_max = curve.domain
     if arc is not None:
-        s = arc.s_of_u(hint)
-        lo = arc.u_of_s(np.clip(s - window_m, 0.0, arc.length))
-        hi = arc.u_of_s(np.clip(s + window_m, 0.0, arc.length))
+        # The window only needs to be roughly right (its edges are checked): interpolate the
+        # arc-length table linearly instead of solving u(s) exactly.
+        s = np.interp(hint, arc.u_breaks, arc.s_breaks)
+        lo = np.interp(s - window_m, arc.s_breaks, arc.u_breaks)
+        hi = np.interp(s + window_m, arc.s_breaks, arc.u_breaks)
     else:
         with np.errstate(divide="ignore"):
             du = window_m / speed(curve, hint)
