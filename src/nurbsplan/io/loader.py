@@ -1,0 +1,49 @@
+"""One reader for every curve source: built-in names, curve files and DXF drawings."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from nurbsplan.errors import InvalidInputError
+from nurbsplan.examples import BUILTIN_NAMES, builtin_curve
+from nurbsplan.io.curve_files import FORMATS, read_curve_file
+from nurbsplan.io.dxf import read_dxf
+from nurbsplan.nurbs import NurbsCurve
+
+#: File suffixes :func:`load_curve` understands.
+SUFFIXES = (*FORMATS, ".dxf")
+
+
+def load_curve(source: str | os.PathLike[str], spline: int | str | None = None) -> NurbsCurve:
+    """Return the curve named or stored by ``source``, in metres.
+
+    Parameters
+    ----------
+    source : str or path-like
+        A built-in name (``"star"``) or a path ending in ``.toml``, ``.json`` (curve files,
+        mm) or ``.dxf`` (a SPLINE entity; drawing units from ``$INSUNITS``, mm by default).
+    spline : int or str, optional
+        For DXF files: the SPLINE's index (0-based) or handle, needed when there are several.
+
+    Raises
+    ------
+    InvalidInputError
+        For an unknown name or suffix, or any error of the format's reader.
+    """
+    if isinstance(source, str) and source in BUILTIN_NAMES:
+        if spline is not None:
+            raise InvalidInputError(f"spline = {spline!r} applies only to DXF files")
+        return builtin_curve(source)
+    path = Path(source)
+    suffix = path.suffix.lower()
+    if suffix == ".dxf":
+        return read_dxf(path, spline)
+    if suffix in FORMATS:
+        if spline is not None:
+            raise InvalidInputError(f"{path}: spline = {spline!r} applies only to DXF files")
+        return read_curve_file(path)
+    raise InvalidInputError(
+        f"{path}: not a known curve source; expected a built-in name "
+        f"({', '.join(BUILTIN_NAMES)}) or a file ending in {', '.join(SUFFIXES)}"
+    )
