@@ -1,0 +1,318 @@
+"""Sampling a feedrate law along a NURBS curve every T seconds (the NURBS interpolator).
+
+Two interpolators turn a feedrate law (anything with ``duration`` and ``evaluate(t)``, see
+docs/architecture.md) into tool positions on the uniform grid ``t_k = k T``:
+
+- :func:`interpolate_exact`: ``u_k = u(s(t_k))`` through the curve's arc-length inverse, with
+  the tool point's velocity, acceleration and jerk vectors by the chain rule (what the IK stage
+  differentiates);
+- :func:`interpolate_taylor`: the paper's second-order Taylor recursion (its reference [6])
+
+  .. math::  u_{k+1} = u_k + \\frac{V_k T + A_k T^2/2}{|C'(u_k)|}
+             - \\frac{(V_k T)^2 \\, (C' \\cdot C'')}{2 |C'(u_k)|^4}
+
+  with ``V_k, A_k`` the commanded feedrate and tangential acceleration at ``t_k``. The
+  ``A_k T^2/2`` term is Farouki and Tsai's correction ("Accurate interpolation ...", 2001); the
+  plain form (``correction=False``) drops it.
+
+Both end exactly at ``u = u_max`` on the last sample; the parameter the interpolator had reached
+there before the snap is kept (``u_end_unsnapped``) so that the end-point miss can be reported
+(:mod:`nurbsplan.quality`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nurbsplan.arclength import ArcLength, arc_length
+from nurbsplan.errors import InvalidInputError
+from nurbsplan.nurbs import NurbsCurve
+from nurbsplan.profile import ProfileState
+
+FloatArray = NDArray[np.float64]
+
+#: A duration within this fraction of a period above a whole number of periods still ends on
+#: that grid point (absorbs the round-off of ``duration / period``).
+SAMPLE_GRID_RTOL = 1e-9
+#: The law must end at the curve's length to this relative tolerance (the arc-length quadrature
+#: is good to 1e-10, issue 2).
+LAW_LENGTH_RTOL = 1e-9
+#: The block-wise fixed-point solve of the Taylor recursion stops when an update moves no
+#: parameter by more than this many ulp of the parameter range.
+TAYLOR_FIXED_POINT_ULP = 4.0
+TAYLOR_BLOCK = 256
+TAYLOR_MAX_SWEEPS = 60
+
+
+class FeedrateLaw(Protocol):
+    """A feedrate law: duration (s) and the kinematic state at any array of times."""
+
+    @property
+    def duration(self) -> float: ...
+
+    def evaluate(self, t: Any) -> ProfileState: ...
+
+
+@dataclass(frozen=True, eq=False)
+class CartesianTrajectory:
+    """Tool-point samples along the curve on the grid ``t_k = k T``.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,), s
+    s : ndarray, shape (n,), m
+        Arc length commanded by the law at ``t_k`` (clamped to [0, L]). For the exact
+        interpolator it is also the arc length of ``position``; the Taylor recursion drifts
+        from it (the quality module measures by how much).
+    u : ndarray, shape (n,)
+        Curve parameter of each sample; ``u[-1] = u_max`` exactly.
+    position : ndarray, shape (n, 3), m
+    sd, sdd, sddd : ndarray, shape (n,)
+        The law's feedrate (m/s), tangential acceleration (m/s^2) and jerk (m/s^3) at ``t_k``.
+    velocity, acceleration, jerk : ndarray, shape (n, 3), or None
+        Analytic derivatives of the tool point (m/s, m/s^2, m/s^3); exact interpolator only.
+    period : float, s
+    method : str
+        ``"exact"``, ``"taylor"`` (with Farouki-Tsai's term) or ``"taylor-plain"``.
+    u_end_unsnapped : float
+        Parameter reached on the last sample before it was set to ``u_max``.
+    """
+
+    t: FloatArray
+    s: FloatArray
+    u: FloatArray
+    position: FloatArray
+    sd: FloatArray
+    sdd: FloatArray
+    sddd: FloatArray
+    velocity: FloatArray | None
+    acceleration: FloatArray | None
+    jerk: FloatArray | None
+    period: float
+    method: str
+    u_end_unsnapped: float
+
+    def __post_init__(self) -> None:
+        for name in ("t", "s", "u", "position", "sd", "sdd", "sddd",
+                     "velocity", "acceleration", "jerk"):
+            value = getattr(self, name)
+            if value is not None:
+                value = np.array(value, dtype=float)
+                value.setflags(write=False)
+                object.__setattr__(self, name, value)
+
+
+def _check_period(period: Any) -> float:
+    try:
+        T = float(period)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"period = {period!r}; expected a real number > 0 (s)") from exc
+    if not (math.isfinite(T) and T > 0.0):
+        raise InvalidInputError(f"period = {T!r} s; expected a finite value > 0")
+    return T
+
+
+def sample_times(duration: float, period: float) -> FloatArray:
+    """The sample grid ``t_k = k T``, ``k = 0 .. N-1``, ``N = ceil(duration / T) + 1``.
+
+    Parameters
+    ----------
+    duration : float, s
+        Duration of the motion (>= 0).
+    period : float, s
+        Sample period T (> 0).
+
+    Returns
+    -------
+    ndarray, shape (N,), s
+        The last sample is the first grid time at or after ``duration`` (a duration that exceeds
+        a whole number of periods by less than ``SAMPLE_GRID_RTOL`` periods ends on it).
+    """
+    T = _check_period(period)
+    D = float(duration)
+    if not (math.isfinite(D) and D >= 0.0):
+        raise InvalidInputError(f"duration = {D!r} s; expected a finite value >= 0")
+    steps = math.ceil(D / T - SAMPLE_GRID_RTOL) if D > 0.0 else 0
+    return np.arange(max(steps, 0) + 1, dtype=float) * T
+
+
+def _curve_derivatives(curve: NurbsCurve, u: FloatArray, order: int) -> list[FloatArray]:
+    """``[C, C', ..., C^(order)]`` at ``u``, each (n, 3), m per unit parameter power."""
+    return list(curve.derivatives(u, order=order))
+
+
+def _law_states(law: FeedrateLaw, period: float) -> ProfileState:
+    return law.evaluate(sample_times(law.duration, period))
+
+
+def _check_law_length(law: FeedrateLaw, length: float) -> None:
+    end = float(law.evaluate(law.duration).s)
+    if abs(end - length) > LAW_LENGTH_RTOL * length:
+        raise InvalidInputError(
+            f"the feedrate law ends at s = {end!r} m but the curve is {length!r} m long; "
+            f"expected equal lengths to a relative {LAW_LENGTH_RTOL:g}"
+        )
+
+
+def arc_length_derivatives(d1: FloatArray, d2: FloatArray,
+                           d3: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Derivatives of the curve with respect to arc length from those in the parameter.
+
+    With ``sigma = |C'|`` (``' = d/du``), ``sigma' = C'.C''/sigma``,
+    ``sigma'' = (|C''|^2 + C'.C''')/sigma - sigma'^2/sigma``:
+
+    - ``C_s   = C'/sigma``
+    - ``C_ss  = C''/sigma^2 - C' sigma'/sigma^3``
+    - ``C_sss = C'''/sigma^3 - 3 C'' sigma'/sigma^4 - C' sigma''/sigma^4 + 3 C' sigma'^2/sigma^5``
+
+    Parameters
+    ----------
+    d1, d2, d3 : ndarray, shape (n, 3)
+        ``C'``, ``C''``, ``C'''`` at n parameters (sigma > 0).
+
+    Returns
+    -------
+    C_s, C_ss, C_sss : ndarray, shape (n, 3), 1, 1/m, 1/m^2
+    """
+    sigma = np.linalg.norm(d1, axis=-1)[:, None]
+    dot12 = np.sum(d1 * d2, axis=-1)[:, None]
+    sig1 = dot12 / sigma
+    sig2 = (np.sum(d2 * d2, axis=-1)[:, None] + np.sum(d1 * d3, axis=-1)[:, None]) / sigma \
+        - sig1 * sig1 / sigma
+    c_s = d1 / sigma
+    c_ss = d2 / sigma**2 - d1 * sig1 / sigma**3
+    c_sss = (d3 / sigma**3 - 3.0 * d2 * sig1 / sigma**4 - d1 * sig2 / sigma**4
+             + 3.0 * d1 * sig1 * sig1 / sigma**5)
+    return c_s, c_ss, c_sss
+
+
+def interpolate_exact(curve: NurbsCurve, law: FeedrateLaw, period: float = 1e-3,
+                      arc: ArcLength | None = None) -> CartesianTrajectory:
+    """Exact arc-length interpolation: ``u_k = u(s(t_k))`` on the uniform grid.
+
+    Parameters
+    ----------
+    curve : NurbsCurve
+    law : feedrate law
+        Must end at the curve's length (``LAW_LENGTH_RTOL``).
+    period : float, s
+        Sample period T > 0 (default 1 ms).
+    arc : ArcLength, optional
+        The curve's arc-length map (computed if not given).
+
+    Returns
+    -------
+    CartesianTrajectory
+        With the analytic tool-point velocity ``C_s sd``, acceleration
+        ``C_ss sd^2 + C_s sdd`` and jerk ``C_sss sd^3 + 3 C_ss sd sdd + C_s sddd``.
+    """
+    T = _check_period(period)
+    arc = arc_length(curve) if arc is None else arc
+    L, u_max = float(arc.length), curve.domain[1]
+    _check_law_length(law, L)
+    state = _law_states(law, T)
+    s = np.clip(state.s, 0.0, L)
+    u = np.asarray(arc.u_of_s(s), dtype=float)
+    u_raw = float(u[-1])
+    s[-1], u[-1] = L, u_max
+    c0, d1, d2, d3 = _curve_derivatives(curve, u, 3)
+    c_s, c_ss, c_sss = arc_length_derivatives(d1, d2, d3)
+    sd, sdd, sddd = state.v[:, None], state.a[:, None], state.j[:, None]
+    velocity = c_s * sd
+    acceleration = c_ss * sd**2 + c_s * sdd
+    jerk = c_sss * sd**3 + 3.0 * c_ss * sd * sdd + c_s * sddd
+    return CartesianTrajectory(state.t, s, u, c0, state.v, state.a, state.j, velocity,
+                               acceleration, jerk, T, "exact", u_raw)
+
+
+def taylor_increment(d1: FloatArray, d2: FloatArray, v: FloatArray, a: FloatArray,
+                     period: float, correction: bool = True) -> FloatArray:
+    """Parameter step of the second-order Taylor interpolator (the module docstring's formula).
+
+    Parameters
+    ----------
+    d1, d2 : ndarray, shape (n, 3)
+        ``C'(u_k)``, ``C''(u_k)``.
+    v, a : ndarray, shape (n,)
+        Commanded feedrate (m/s) and tangential acceleration (m/s^2) at ``t_k``.
+    period : float, s
+    correction : bool
+        Include Farouki and Tsai's ``A_k T^2 / 2`` term.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        ``u_{k+1} - u_k``.
+    """
+    sigma2 = np.sum(d1 * d1, axis=-1)
+    sigma = np.sqrt(sigma2)
+    step = v * period + (0.5 * a * period * period if correction else 0.0)
+    return step / sigma - (v * period) ** 2 * np.sum(d1 * d2, axis=-1) / (2.0 * sigma2 * sigma2)
+
+
+def interpolate_taylor(curve: NurbsCurve, law: FeedrateLaw, period: float = 1e-3,
+                       correction: bool = True) -> CartesianTrajectory:
+    """Second-order Taylor interpolation of the law along the curve (the paper's method).
+
+    The recursion is sequential; it is solved block by block (``TAYLOR_BLOCK`` samples) by a
+    fixed-point iteration whose every sweep is vectorised, ``u <- u_start + cumsum(du(u))``,
+    which converges to the recursion's own values (its Jacobian is strictly lower triangular)
+    in a handful of sweeps; a block that has not converged after ``TAYLOR_MAX_SWEEPS`` falls
+    back to the plain loop. Derivatives are taken at ``min(u_k, u_max)``; the reported ``u`` is
+    clipped to ``[u_min, u_max]`` and the last sample is snapped to ``u_max``.
+
+    Parameters
+    ----------
+    curve : NurbsCurve
+    law : feedrate law
+    period : float, s
+        Sample period T > 0 (default 1 ms).
+    correction : bool
+        Farouki and Tsai's acceleration term on (default) or the plain form.
+
+    Returns
+    -------
+    CartesianTrajectory
+        ``velocity``, ``acceleration`` and ``jerk`` are None.
+    """
+    T = _check_period(period)
+    state = _law_states(law, T)
+    u_min, u_max = curve.domain
+    v, a = state.v, state.a
+    n = v.size
+    u = np.empty(n)
+    u[0] = u_min
+    tol = TAYLOR_FIXED_POINT_ULP * np.finfo(float).eps * (u_max - u_min)
+
+    def increments(uk: FloatArray, lo: int, hi: int) -> FloatArray:
+        _, d1, d2 = _curve_derivatives(curve, np.clip(uk, u_min, u_max), 2)
+        return taylor_increment(d1, d2, v[lo:hi], a[lo:hi], T, correction)
+
+    for lo in range(0, n - 1, TAYLOR_BLOCK):
+        hi = min(lo + TAYLOR_BLOCK, n - 1)  # this block computes u[lo+1 .. hi]
+        # First guess: the block's steps with the curve frozen at the block's start.
+        guess = increments(np.full(hi - lo, u[lo]), lo, hi)
+        u_block = u[lo] + np.concatenate(([0.0], np.cumsum(guess)))
+        for _ in range(TAYLOR_MAX_SWEEPS):
+            new = u[lo] + np.concatenate(([0.0], np.cumsum(increments(u_block[:-1], lo, hi))))
+            converged = np.max(np.abs(new - u_block)) <= tol
+            u_block = new
+            if converged:
+                break
+        else:
+            for k in range(lo, hi):
+                u_block[k - lo + 1] = u_block[k - lo] + increments(u_block[k - lo:k - lo + 1],
+                                                                   k, k + 1)[0]
+        u[lo + 1:hi + 1] = u_block[1:]
+    u_raw = float(u[-1])
+    u = np.clip(u, u_min, u_max)
+    u[-1] = u_max
+    position = _curve_derivatives(curve, u, 0)[0]
+    s = np.clip(state.s, 0.0, float(law.evaluate(law.duration).s))
+    return CartesianTrajectory(state.t, s, u, position, state.v, state.a, state.j, None, None,
+                               None, T, "taylor" if correction else "taylor-plain", u_raw)

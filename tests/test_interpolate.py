@@ -1,0 +1,251 @@
+"""NURBS interpolators: the paper's star, a straight line, finite differences, a naive loop."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from nurbsplan.arclength import ArcLength, arc_length, curvature
+from nurbsplan.errors import InvalidInputError
+from nurbsplan.examples import star
+from nurbsplan.interpolate import (
+    CartesianTrajectory,
+    arc_length_derivatives,
+    interpolate_exact,
+    interpolate_taylor,
+    sample_times,
+    taylor_increment,
+)
+from nurbsplan.nurbs import NurbsCurve
+from nurbsplan.profile import ProfileState, SCurveProfile, plan_scurve
+from nurbsplan.quality import interpolation_quality
+
+T = 1e-3
+# The paper's case: F = 89.035 mm/s, A_m = 500 mm/s^2, J_m = 20000 mm/s^3 (SI here).
+F, A, J = 0.089035, 0.5, 20.0
+# u(s) is accurate to 1e-9 mm (issue 2): a position error of at most this much.
+POSITION_ATOL = 1e-12
+
+
+@cache
+def star_case() -> tuple[NurbsCurve, ArcLength, SCurveProfile]:
+    curve = star()
+    arc = arc_length(curve)
+    return curve, arc, plan_scurve(arc.length, F, A, J)
+
+
+@cache
+def star_exact() -> CartesianTrajectory:
+    curve, arc, law = star_case()
+    return interpolate_exact(curve, law, T, arc=arc)
+
+
+@cache
+def star_taylor(correction: bool = True) -> CartesianTrajectory:
+    curve, _, law = star_case()
+    return interpolate_taylor(curve, law, T, correction=correction)
+
+
+def line() -> NurbsCurve:
+    """A 0.5 m segment, uniformly parametrised (|C'| = 0.5, C'' = 0)."""
+    return NurbsCurve(1, np.array([0.0, 0.0, 1.0, 1.0]),
+                      np.array([[0.1, 0.2, 0.0], [0.4, 0.6, 0.0]]), np.ones(2))
+
+
+def test_sample_times_grid() -> None:
+    assert_allclose(sample_times(0.0105, 1e-3), np.arange(12) * 1e-3, rtol=0, atol=0)
+    assert sample_times(0.010, 1e-3).size == 11  # on the grid: last sample at the end
+    assert sample_times(0.010 * (1 + 1e-13), 1e-3).size == 11  # round-off of D/T absorbed
+    assert sample_times(0.0100001, 1e-3).size == 12  # a real overrun is a new sample
+    assert_allclose(sample_times(0.0, 1e-3), [0.0])
+    t = sample_times(6.701274232700502, 1e-3)
+    assert t[-1] >= 6.701274232700502 > t[-2]
+
+
+@pytest.mark.parametrize(
+    ("duration", "period", "pattern"),
+    [
+        (1.0, 0.0, r"period = 0.0 s; expected a finite value > 0"),
+        (1.0, float("nan"), r"period = nan s"),
+        (1.0, "x", r"period = 'x'; expected a real number"),
+        (-1.0, 1e-3, r"duration = -1.0 s; expected a finite value >= 0"),
+    ],
+)
+def test_sample_times_rejects_bad_input(duration: float, period: float, pattern: str) -> None:
+    with pytest.raises(InvalidInputError, match=pattern):
+        sample_times(duration, period)
+
+
+def test_both_interpolators_end_exactly_at_the_curve_end() -> None:
+    curve, arc, law = star_case()
+    for trajectory in (star_exact(), star_taylor(True), star_taylor(False)):
+        n = math.ceil(law.duration / T) + 1
+        assert trajectory.t.shape == trajectory.u.shape == trajectory.s.shape == (n,)
+        assert trajectory.position.shape == (n, 3)
+        assert trajectory.u[0] == 0.0 and trajectory.u[-1] == 1.0
+        assert_allclose(trajectory.position[-1], curve.derivatives(1.0, order=0)[0], atol=0)
+        assert np.all(np.diff(trajectory.u) >= 0.0)
+    exact = star_exact()
+    assert exact.s[-1] == arc.length and exact.sd[-1] == 0.0
+    assert abs(exact.u_end_unsnapped - 1.0) < 1e-12  # u(L) = 1 before the snap
+
+
+def test_exact_chord_speed_matches_commanded_speed_in_cruise() -> None:
+    curve, arc, _ = star_case()
+    quality = interpolation_quality(curve, star_exact(), arc)
+    assert quality.cruise.sum() > 0.9 * quality.cruise.size
+    # The chord is shorter than its arc by kappa^2 ds^2/24 (6.6e-6 at the star's 7.07 mm
+    # tips); the issue's contract is 1e-5 relative.
+    assert quality.max_abs_fluctuation_cruise < 1e-5
+    cruise = quality.cruise
+    u_mid = 0.5 * (star_exact().u[:-1] + star_exact().u[1:])[cruise]
+    sagging = -(curvature(curve, u_mid) * F * T) ** 2 / 24.0
+    assert_allclose(quality.fluctuation[cruise], sagging, rtol=0, atol=2e-8)
+
+
+def test_exact_derivative_vectors_agree_with_finite_differences() -> None:
+    trajectory = star_exact()
+    p, v, a, j = (trajectory.position, trajectory.velocity, trajectory.acceleration,
+                  trajectory.jerk)
+    assert v is not None and a is not None and j is not None
+    # Central difference of positions: error <= T^2/6 sup|jerk| over the window (Taylor
+    # remainder), 5% margin for the sup between samples, plus the u(s) error over 2T.
+    window = np.max(np.stack([np.linalg.norm(j[:-2], axis=1), np.linalg.norm(j[1:-1], axis=1),
+                              np.linalg.norm(j[2:], axis=1)]), axis=0)
+    err_v = np.linalg.norm((p[2:] - p[:-2]) / (2 * T) - v[1:-1], axis=1)
+    bound_v = 1.05 * T**2 / 6 * window + 2 * POSITION_ATOL / (2 * T)
+    assert np.all(err_v <= bound_v)
+    assert bound_v.max() < 5e-5 * F  # tight enough that a chain-rule slip would show
+    # Central difference of the analytic velocity: error <= T/2 * (jerk oscillation over the
+    # window) (exact for a jerk jump; 3x the T^2/6 sup|snap| bound where the jerk is smooth).
+    osc = np.maximum(np.linalg.norm(j[2:] - j[1:-1], axis=1),
+                     np.linalg.norm(j[:-2] - j[1:-1], axis=1))
+    err_a = np.linalg.norm((v[2:] - v[:-2]) / (2 * T) - a[1:-1], axis=1)
+    assert np.all(err_a <= T / 2 * osc + 1e-12)
+    # Central difference of the analytic acceleration, away from the law's jerk switches.
+    _, _, law = star_case()
+    t = trajectory.t[1:-1]
+    smooth = np.all(np.abs(t[:, None] - law.t[None, :]) > 1.5 * T, axis=1)
+    err_j = np.linalg.norm((a[2:] - a[:-2]) / (2 * T) - j[1:-1], axis=1)[smooth]
+    assert np.all(err_j <= osc[smooth] + 1e-9)
+
+
+def test_exact_derivatives_decompose_along_the_tangent() -> None:
+    curve, _, law = star_case()
+    tr = star_exact()
+    d = curve.derivatives(tr.u, order=3)
+    c_s, c_ss, c_sss = arc_length_derivatives(d[1], d[2], d[3])
+    assert_allclose(np.linalg.norm(c_s, axis=1), 1.0, rtol=1e-14)
+    assert_allclose(np.sum(c_s * c_ss, axis=1), 0.0, atol=1e-12 * np.abs(c_ss).max())
+    assert_allclose(np.linalg.norm(c_ss, axis=1), curvature(curve, tr.u), rtol=1e-10)
+    # Frenet: C_s . C_sss = -kappa^2 (differentiate C_s . C_ss = 0).
+    assert_allclose(np.sum(c_s * c_sss, axis=1), -curvature(curve, tr.u) ** 2, rtol=1e-9)
+    assert tr.velocity is not None and tr.acceleration is not None and tr.jerk is not None
+    assert_allclose(np.sum(tr.velocity * c_s, axis=1), tr.sd, rtol=1e-14, atol=1e-18)
+    assert_allclose(np.sum(tr.acceleration * c_s, axis=1), tr.sdd, rtol=1e-12, atol=1e-15)
+    assert_allclose(np.linalg.norm(tr.velocity, axis=1), law.evaluate(tr.t).v, rtol=1e-14)
+
+
+def test_taylor_block_solve_equals_a_naive_sequential_loop() -> None:
+    curve, _, law = star_case()
+    state = law.evaluate(sample_times(law.duration, T))
+    u = np.zeros(state.t.size)
+    for k in range(u.size - 1):
+        d = curve.derivatives(min(u[k], 1.0), order=2)
+        dv = taylor_increment(d[1][None], d[2][None], state.v[k:k + 1], state.a[k:k + 1], T)
+        u[k + 1] = u[k] + dv[0]
+    got = star_taylor(True)
+    # Same recursion, different summation order: at most one rounding (eps) per step.
+    atol = u.size * np.finfo(float).eps
+    assert_allclose(got.u[:-1], np.minimum(u[:-1], 1.0), rtol=0, atol=atol)
+    assert abs(got.u_end_unsnapped - u[-1]) < atol
+
+
+def test_taylor_fluctuation_is_reported_and_concentrates_at_the_tips() -> None:
+    curve, arc, _ = star_case()
+    exact = interpolation_quality(curve, star_exact(), arc)
+    for correction in (True, False):
+        q = interpolation_quality(curve, star_taylor(correction), arc)
+        print(f"taylor correction={correction}: cruise max |fluctuation| "
+              f"{q.max_abs_fluctuation_cruise:.3e}, moving max {q.max_abs_fluctuation:.3e} "
+              f"at chord {q.worst_chord}, end miss {q.end_miss:.3e} m")
+        # Measured, not bounded: the Taylor truncation adds to the chord-vs-arc shortfall.
+        assert q.max_abs_fluctuation_cruise > exact.max_abs_fluctuation_cruise
+        assert q.max_abs_fluctuation > q.max_abs_fluctuation_cruise
+        # In cruise its largest fluctuations sit where the curvature peaks (R ~ 7 mm).
+        idx = np.flatnonzero(q.cruise)
+        worst = idx[np.argsort(-np.abs(q.fluctuation[idx]))[:20]]
+        kappa = curvature(curve, star_taylor(correction).u[worst])
+        assert np.all(kappa > 0.9 * curvature(curve, np.linspace(0, 1, 20001)).max())
+        assert q.end_miss < 0.0  # it falls short of the end before the snap
+
+
+def test_line_exact_interpolation_is_exact() -> None:
+    curve = line()
+    law = plan_scurve(0.5, 0.2, 2.0, 100.0)
+    tr = interpolate_exact(curve, law, T)
+    s = np.clip(law.evaluate(tr.t).s, 0.0, 0.5)
+    direction = np.array([0.6, 0.8, 0.0])
+    expected = np.array([0.1, 0.2, 0.0]) + s[:, None] * direction
+    assert_allclose(tr.position, expected, rtol=0, atol=POSITION_ATOL)
+    assert tr.velocity is not None and tr.acceleration is not None and tr.jerk is not None
+    assert_allclose(tr.velocity, tr.sd[:, None] * direction, atol=1e-15)
+    assert_allclose(tr.acceleration, tr.sdd[:, None] * direction, atol=1e-14)
+    assert_allclose(tr.jerk, tr.sddd[:, None] * direction, atol=1e-12)
+
+
+def test_line_taylor_is_the_closed_form_sum() -> None:
+    # On a uniformly parametrised line the recursion is u_k = sum_i (V_i T + A_i T^2/2)/|C'|
+    # exactly; in cruise each step is exactly the commanded F T.
+    curve = line()
+    law = plan_scurve(0.5, 0.2, 2.0, 100.0)
+    state = law.evaluate(sample_times(law.duration, T))
+    for correction in (True, False):
+        tr = interpolate_taylor(curve, law, T, correction)
+        step = state.v * T + (0.5 * state.a * T * T if correction else 0.0)
+        u = np.concatenate(([0.0], np.cumsum(step[:-1]))) / 0.5
+        # One rounding per step at most (the solve sums block by block).
+        atol = u.size * np.finfo(float).eps
+        assert_allclose(tr.u[:-1], np.minimum(u[:-1], 1.0), rtol=0, atol=atol)
+        q = interpolation_quality(curve, tr)
+        assert_allclose(q.chord_speed[q.cruise], 0.2, rtol=1e-11)
+
+
+@dataclass(frozen=True)
+class LinearLaw:
+    """A law that is not an S-curve: constant feedrate v over the whole length (duck typing)."""
+
+    length: float
+    v: float
+
+    @property
+    def duration(self) -> float:
+        return self.length / self.v
+
+    def evaluate(self, t: object) -> ProfileState:
+        tt = np.asarray(t, dtype=float)
+        s = np.clip(tt, 0.0, self.duration) * self.v
+        inside = (tt >= 0.0) & (tt <= self.duration)
+        zero = np.zeros_like(tt)
+        return ProfileState(tt, s, np.where(inside, self.v, 0.0), zero, zero)
+
+
+def test_any_feedrate_law_is_accepted_and_lengths_must_agree() -> None:
+    curve = line()
+    tr = interpolate_exact(curve, LinearLaw(0.5, 0.1), period=2e-3)
+    assert tr.t.size == 2501 and tr.period == 2e-3 and tr.method == "exact"
+    with pytest.raises(InvalidInputError, match=r"ends at s = 0.4 m but the curve is 0.5"):
+        interpolate_exact(curve, LinearLaw(0.4, 0.1))
+
+
+def test_trajectory_is_frozen() -> None:
+    tr = star_taylor(True)
+    assert tr.velocity is None and tr.method == "taylor" and star_taylor(False).method == \
+        "taylor-plain"
+    with pytest.raises(ValueError, match="read-only"):
+        tr.u[0] = 1.0
