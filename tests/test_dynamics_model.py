@@ -77,3 +77,16 @@ def test_values_are_read_only() -> None:
 def test_bad_values_raise_invalid_input(make, message: str) -> None:
     with pytest.raises(InvalidInputError, match=message):
         make()
+
+
+def test_a_robot_model_gives_the_same_dynamics_as_its_urdf() -> None:
+    from nurbsplan.robot.model import kr16_2
+
+    from_robot = build_pinocchio_model(DynamicsModel(robot=kr16_2()).scaled(1.1))
+    from_file = build_pinocchio_model(DynamicsModel().scaled(1.1))
+    for i in range(1, 7):
+        assert from_robot.inertias[i].isApprox(from_file.inertias[i], 1e-15)
+    # The robot's cached Pinocchio model is not modified by the scaling.
+    from nurbsplan.robot.model import pinocchio_model
+
+    assert_allclose(pinocchio_model(kr16_2()).inertias[1].mass, 94.0, rtol=1e-15)

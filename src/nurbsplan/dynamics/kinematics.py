@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from nurbsplan.dynamics.model import FLANGE_FRAME, N_JOINTS
+from nurbsplan.dynamics.model import N_JOINTS
 from nurbsplan.dynamics.rigid_body import Dynamics
 from nurbsplan.errors import InvalidInputError, UnreachableError
 
@@ -57,7 +57,7 @@ def tcp_poses(dyn: Dynamics, q: np.ndarray, tool_in_flange: np.ndarray) -> np.nd
     ndarray, shape (n, 4, 4)
         ``base_T_flange(q) @ tool_in_flange`` per sample.
     """
-    frame = dyn.model.getFrameId(FLANGE_FRAME)
+    frame = dyn.model.getFrameId(dyn.spec.flange_frame)
     out = np.empty((q.shape[0], 4, 4))
     for k in range(q.shape[0]):
         pin.framesForwardKinematics(dyn.model, dyn.data, q[k])
@@ -91,7 +91,7 @@ def offset_start(
     target[:3, 3] += offset
     # Newton on the flange pose: the tool is rigid, so the flange target follows the TCP target.
     flange_target = pin.SE3(target @ np.linalg.inv(tool_in_flange))
-    frame = dyn.model.getFrameId(FLANGE_FRAME)
+    frame = dyn.model.getFrameId(dyn.spec.flange_frame)
     q = q_desired.copy()
     for _ in range(OFFSET_IK_MAX_ITERATIONS):
         pin.framesForwardKinematics(dyn.model, dyn.data, q)

@@ -15,13 +15,14 @@ side; ``velocity_scale`` (rad/s) is the width of the sign change.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.robot.model import RobotModel, pinocchio_model
 
 N_JOINTS = 6
 """Number of actuated joints of the arms nurbsplan models."""
@@ -145,7 +146,8 @@ class DynamicsModel:
     Parameters
     ----------
     urdf_path : str or Path, optional
-        The robot's URDF; default the packaged KR 16-2 (:func:`default_urdf_path`).
+        The robot's URDF file; default the packaged KR 16-2 (:func:`default_urdf_path`).
+        Ignored when ``robot`` is given.
     mass_scale : array_like, shape (6,)
         Factor per link (links 1..6) applied to its mass and to its rotational inertia, with the
         centre of mass kept: the whole spatial inertia scales. Default ones.
@@ -154,18 +156,26 @@ class DynamicsModel:
     friction : JointFriction, optional
         Joint friction. In the plant it opposes motion; in the controller's model it is
         compensated (added to ``N``).
+    robot : RobotModel, optional
+        Take the kinematic tree and inertials from this robot (its URDF text and its
+        ``tool_frame`` as the flange) instead of ``urdf_path``.
     """
 
     urdf_path: str | Path | None = None
     mass_scale: np.ndarray = field(default_factory=lambda: np.ones(N_JOINTS))
     payload: Payload | None = None
     friction: JointFriction | None = None
+    robot: RobotModel | None = None
 
     def __post_init__(self) -> None:
-        path = default_urdf_path() if self.urdf_path is None else Path(self.urdf_path)
-        if not path.is_file():
-            raise InvalidInputError(f"urdf_path {str(path)!r} is not a file")
-        object.__setattr__(self, "urdf_path", path)
+        if self.robot is not None:
+            if not isinstance(self.robot, RobotModel):
+                raise InvalidInputError(f"robot must be a RobotModel; got {type(self.robot)}")
+        else:
+            path = default_urdf_path() if self.urdf_path is None else Path(self.urdf_path)
+            if not path.is_file():
+                raise InvalidInputError(f"urdf_path {str(path)!r} is not a file")
+            object.__setattr__(self, "urdf_path", path)
         scale = _readonly(self.mass_scale, "mass_scale", (N_JOINTS,))
         bad = np.flatnonzero(scale <= 0)
         if bad.size:
@@ -176,23 +186,29 @@ class DynamicsModel:
         if self.friction is not None and not isinstance(self.friction, JointFriction):
             raise InvalidInputError(f"friction must be a JointFriction; got {type(self.friction)}")
 
+    @property
+    def flange_frame(self) -> str:
+        """Name of the flange frame: the robot's ``tool_frame``, else :data:`FLANGE_FRAME`."""
+        return FLANGE_FRAME if self.robot is None else self.robot.tool_frame
+
     def scaled(self, factor: float) -> DynamicsModel:
         """The same model with every link's mass and inertia multiplied by ``factor``."""
-        return DynamicsModel(self.urdf_path, self.mass_scale * factor, self.payload, self.friction)
+        return replace(self, mass_scale=self.mass_scale * factor)
 
     def with_payload(self, payload: Payload | None) -> DynamicsModel:
         """The same model carrying ``payload`` (``None`` removes it)."""
-        return DynamicsModel(self.urdf_path, self.mass_scale, payload, self.friction)
+        return replace(self, payload=payload)
 
     def with_friction(self, friction: JointFriction | None) -> DynamicsModel:
         """The same model with ``friction`` (``None`` removes it)."""
-        return DynamicsModel(self.urdf_path, self.mass_scale, self.payload, friction)
+        return replace(self, friction=friction)
 
 
 def build_pinocchio_model(spec: DynamicsModel) -> pin.Model:
     """Build the ``pinocchio.Model`` described by ``spec``.
 
-    Reads the URDF (``pinocchio.buildModelFromUrdf``), multiplies the spatial inertia of link i
+    Reads the URDF (``pinocchio.buildModelFromUrdf``, or a copy of
+    :func:`~nurbsplan.robot.model.pinocchio_model` for a ``robot``), multiplies the spatial inertia of link i
     by ``mass_scale[i]`` and adds the payload's spatial inertia, moved from the flange frame to
     joint 6 (``Inertia.se3Action``), to link 6.
 
@@ -201,10 +217,14 @@ def build_pinocchio_model(spec: DynamicsModel) -> pin.Model:
     pinocchio.Model
         A fresh model with six revolute joints; gravity (0, 0, -9.81) m/s^2 in the base.
     """
-    model = pin.buildModelFromUrdf(str(spec.urdf_path))
+    if spec.robot is not None:
+        model = pin.Model(pinocchio_model(spec.robot))  # a copy: the robot's model is shared
+    else:
+        model = pin.buildModelFromUrdf(str(spec.urdf_path))
+    source = spec.urdf_path if spec.robot is None else spec.robot.name
     if model.nv != N_JOINTS or model.nq != N_JOINTS:
         raise InvalidInputError(
-            f"URDF {spec.urdf_path} has nq={model.nq}, nv={model.nv}; expected {N_JOINTS} "
+            f"URDF {source} has nq={model.nq}, nv={model.nv}; expected {N_JOINTS} "
             "revolute joints"
         )
     for i in range(N_JOINTS):
@@ -214,11 +234,11 @@ def build_pinocchio_model(spec: DynamicsModel) -> pin.Model:
             inertia.mass * s, inertia.lever.copy(), inertia.inertia * s
         )
     if spec.payload is not None:
-        if not model.existFrame(FLANGE_FRAME):
+        if not model.existFrame(spec.flange_frame):
             raise InvalidInputError(
-                f"URDF {spec.urdf_path} has no frame {FLANGE_FRAME!r} to attach the payload to"
+                f"URDF {source} has no frame {spec.flange_frame!r} to attach the payload to"
             )
-        frame = model.frames[model.getFrameId(FLANGE_FRAME)]
+        frame = model.frames[model.getFrameId(spec.flange_frame)]
         payload = pin.Inertia(
             spec.payload.mass, spec.payload.com_in_flange.copy(), spec.payload.inertia.copy()
         )
