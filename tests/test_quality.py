@@ -41,7 +41,8 @@ def test_circle_chord_and_sagitta_match_the_analytic_arc() -> None:
     assert_allclose(q.chord_error, sagitta, rtol=0, atol=2e-12)
     assert_allclose(q.max_chord_error, R * (1 - math.cos(0.1 * T / R / 2)), rtol=1e-6)
     assert q.cruise.sum() > 0 and abs(q.end_miss) < 1e-12
-    assert_allclose(q.max_abs_fluctuation_cruise, (0.1 * T / R) ** 2 / 24, rtol=1e-3)
+    assert_allclose(q.max_abs_fluctuation_cruise, (0.1 * T / R) ** 2 / 24, rtol=0,
+                    atol=2e-12 / (0.1 * T))
 
 
 def line_trajectory(u: np.ndarray, s: np.ndarray, u_end: float) -> CartesianTrajectory:
