@@ -45,7 +45,7 @@ LAW_LENGTH_RTOL = 1e-9
 #: The block-wise fixed-point solve of the Taylor recursion stops when an update moves no
 #: parameter by more than this many ulp of the parameter range.
 TAYLOR_FIXED_POINT_ULP = 4.0
-TAYLOR_BLOCK = 256
+TAYLOR_BLOCK = 1024
 TAYLOR_MAX_SWEEPS = 60
 
 

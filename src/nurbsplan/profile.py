@@ -63,6 +63,7 @@ ROOT_RTOL = 4.0 * np.finfo(float).eps
 ROOT_XTOL = 1e-4 * ROOT_RTOL
 
 FloatArray = NDArray[np.float64]
+_JERK_PATTERN = (1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 1.0)  # peak family; the valley flips it
 
 
 @dataclass(frozen=True, eq=False)
@@ -204,10 +205,10 @@ def _peak_excess(length: float, v0: float, v1: float, feedrate: float, acc: floa
     if feedrate - lo >= v_acc:
         # Both ramps trapezoidal, ramp i changing v by d_i = e + delta_i (delta_i = lo - v_i):
         # sum_i (m_i + e/2)(n_i + e/A) = L with m_i = (v_i + lo)/2, n_i = delta_i/A + A/J.
-        m = np.array([(v0 + lo) / 2.0, (v1 + lo) / 2.0])
-        n = np.array([(lo - v0) / acc, (lo - v1) / acc]) + acc / jerk
-        e = _stable_quadratic_root(1.0 / acc, float(np.sum(m / acc + n / 2.0)),
-                                   float(np.dot(m, n)) - length)
+        m0, m1 = (v0 + lo) / 2.0, (v1 + lo) / 2.0
+        n0, n1 = (lo - v0) / acc + acc / jerk, (lo - v1) / acc + acc / jerk
+        e = _stable_quadratic_root(1.0 / acc, (m0 + m1) / acc + (n0 + n1) / 2.0,
+                                   m0 * n0 + m1 * n1 - length)
         if v_acc <= e <= feedrate - lo:
             return e
     if v0 == v1:
@@ -301,30 +302,31 @@ def plan_scurve(length: float, feedrate: float, acceleration: float, jerk: float
     v_mid = edge + sign * excess
     tj1, ta1 = _ramp_times(excess + abs(edge - v0), A, J)
     tj2, ta2 = _ramp_times(excess + abs(edge - v1), A, J)
-    durations = np.array([tj1, ta1, tj1, cruise, tj2, ta2, tj2])
-    jerks = sign * J * np.array([1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 1.0])
-    jerks[durations == 0.0] = 0.0
+    durations = [tj1, ta1, tj1, cruise, tj2, ta2, tj2]
+    jerks = [sign * J * k if h > 0.0 else 0.0
+             for k, h in zip(_JERK_PATTERN, durations, strict=True)]
     t, s, v, a = _integrate_phases(durations, jerks, v0)
     # Pin the states the construction knows exactly (removes accumulated round-off).
-    a[[0, 3, 4, 7]] = 0.0
-    v[[3, 4]] = v_mid
+    a[0] = a[3] = a[4] = a[7] = 0.0
+    v[3] = v[4] = v_mid
     v[7], s[7] = v1, L
     middle = "F" if cruise > 0.0 else ("v" if sign < 0.0 else "-")
     case = ("A" if ta1 > 0.0 else "-") + middle + ("A" if ta2 > 0.0 else "-")
-    return SCurveProfile(L, F, A, J, v0, v1, durations, jerks, t, s, v, a, case)
+    phases, states = np.array([durations, jerks]), np.array([t, s, v, a])
+    return SCurveProfile(L, F, A, J, v0, v1, phases[0], phases[1], states[0], states[1],
+                         states[2], states[3], case)
 
 
-def _integrate_phases(durations: FloatArray, jerks: FloatArray,
-                      v0: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+def _integrate_phases(durations: list[float], jerks: list[float],
+                      v0: float) -> tuple[list[float], list[float], list[float], list[float]]:
     """Exact polynomial integration of the piecewise-constant jerk (7 steps, the short axis)."""
-    t, s, v, a = (np.zeros(PHASE_COUNT + 1) for _ in range(4))
-    v[0] = v0
-    for k in range(PHASE_COUNT):
-        h, jk = durations[k], jerks[k]
-        t[k + 1] = t[k] + h
-        s[k + 1] = s[k] + h * (v[k] + h * (a[k] / 2.0 + h * jk / 6.0))
-        v[k + 1] = v[k] + h * (a[k] + h * jk / 2.0)
-        a[k + 1] = a[k] + h * jk
+    t, s, v, a = [0.0], [0.0], [v0], [0.0]
+    for h, jk in zip(durations, jerks, strict=True):
+        tk, sk, vk, ak = t[-1], s[-1], v[-1], a[-1]
+        t.append(tk + h)
+        s.append(sk + h * (vk + h * (ak / 2.0 + h * jk / 6.0)))
+        v.append(vk + h * (ak + h * jk / 2.0))
+        a.append(ak + h * jk)
     return t, s, v, a
 
 
