@@ -23,10 +23,12 @@ the direct ramp from ``v_start`` to ``v_end`` is too long for L, the velocity mu
 (valley family); its distance is concave in ``v_m`` (each ramp distance is concave in its
 ``dv``), so the shortest monotone transition is at ``v_m = min(v_start, v_end)`` or ``v_m = 0``
 and the solution, when it exists, is unique. Closed forms: the cruise case, the peak with both
-ramps trapezoidal (a quadratic in ``v_p``) and the peak with ``v_start = v_end`` and both ramps
-triangular (a depressed cubic in ``sqrt(v_p - v_start)``, solved by Cardano in a cancellation-
-free form). The other reduced cases are found with :func:`scipy.optimize.brentq` on the
-monotone (peak) or unimodal-bracketed (valley) distance function.
+ramps trapezoidal (a quadratic in the excess ``v_p - max(v_start, v_end)``) and the peak with
+``v_start = v_end`` and both ramps triangular (a depressed cubic in ``sqrt(v_p - v_start)``,
+solved by Cardano in a cancellation-free form). The other reduced cases are found with
+:func:`scipy.optimize.brentq` on the monotone (peak) or concave, bracketed (valley) distance
+function, in the variable ``x = sqrt(excess)`` in which it is smooth near a zero excess. Ramp
+durations are computed from velocity *changes*, never as the difference of two large velocities.
 
 The time optimum is the one ruckig computes for the same 1-DOF problem wherever ruckig's
 solution stays monotone (tests/test_profile.py).
@@ -55,8 +57,8 @@ PHASE_COUNT = 7
 #: Relative slack (of L) within which a length shorter than the shortest monotone transition
 #: between the boundary feedrates is attributed to round-off and planned as that transition.
 LENGTH_RTOL = 1e-12
-#: Relative tolerance (of the velocity bracket) of the root solves for v_p / v_m; well below
-#: the 1e-9 s duration contract, near the double-precision floor.
+#: Relative tolerance of the root solves (in x = sqrt of the peak excess or valley deficit);
+#: near the double-precision floor, far below the 1e-9 s duration contract.
 ROOT_RTOL = 4.0 * np.finfo(float).eps
 #: Absolute tolerance of those solves, relative to the bracket width (only matters for a root
 #: at the bracket's lower end, i.e. a length at a case boundary).
