@@ -199,7 +199,9 @@ def interpolate_exact(curve: NurbsCurve, law: FeedrateLaw, period: float = 1e-3,
     ----------
     curve : NurbsCurve
     law : feedrate law
-        Must end at the curve's length (``LAW_LENGTH_RTOL``).
+        Must end at the curve's length (``LAW_LENGTH_RTOL``). Its arc length is clamped to
+        ``[0, L]``: a law that ends still moving (``v_end > 0``) is held at the curve's end on
+        the samples after its duration, while ``sd`` reports the law's own value.
     period : float, s
         Sample period T > 0 (default 1 ms).
     arc : ArcLength, optional
