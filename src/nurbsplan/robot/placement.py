@@ -1,0 +1,339 @@
+"""Where the path lies in the robot's workspace and how the tool is held along it.
+
+Frames (4x4 homogeneous transforms, metres):
+
+- ``workpiece_in_base``: the workpiece (path) frame in the robot base frame; a path point ``C``
+  (workpiece coordinates) is at ``R_w C + t_w`` in the base frame.
+- ``tool_in_flange``: the tool centre point (TCP) frame in the flange frame (default: the
+  identity, TCP = flange).
+
+Tool orientation along the path (of the TCP frame, in the base frame):
+
+- ``"constant"``: always ``tool_rotation_in_base`` (default ``diag(1, -1, -1)``: tool z
+  pointing down, -Z of the base, and tool x along +X of the base);
+- ``"tangent"``: tool x along the path tangent; tool z is ``tool_rotation_in_base``'s z axis
+  made perpendicular to it (Gram-Schmidt), tool y = z x x.
+
+:func:`tcp_motion` also gives the s-derivatives of the TCP pose up to third order (position and
+angular velocity), the input of the joint-path derivatives. In tangent mode the rotation's
+derivatives come from the tangent's, so the path's fourth derivative is needed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nurbsplan.errors import InvalidInputError
+
+FloatArray = NDArray[np.float64]
+Jet = list[FloatArray]
+"""A quantity and its first derivatives ``[f, f', f'', f''']`` with respect to s."""
+
+#: Largest accepted deviation of a frame's rotation from a proper rotation (max |R^T R - I|).
+FRAME_ATOL = 1e-9
+#: In tangent mode the tangent must make at least this sine with the reference z axis.
+TANGENT_MIN_SINE = 1e-6
+
+MODES = ("constant", "tangent")
+TOOL_DOWN = np.diag([1.0, -1.0, -1.0])
+
+
+def _frame(name: str, value: ArrayLike, size: int) -> FloatArray:
+    array = np.array(value, dtype=float)
+    if array.shape != (size, size) or not np.all(np.isfinite(array)):
+        raise InvalidInputError(
+            f"{name} is {np.array2string(array, precision=4)}; expected a finite "
+            f"{size}x{size} matrix"
+        )
+    rot = array[:3, :3]
+    error = float(np.abs(rot.T @ rot - np.eye(3)).max())
+    if error > FRAME_ATOL or np.linalg.det(rot) < 0:
+        raise InvalidInputError(
+            f"{name} has a rotation block with max |R^T R - I| = {error:.3g} and det "
+            f"{np.linalg.det(rot):.6g}; expected a proper rotation (within {FRAME_ATOL})"
+        )
+    if size == 4 and not np.array_equal(array[3], [0.0, 0.0, 0.0, 1.0]):
+        raise InvalidInputError(f"{name} has last row {array[3]}; expected [0, 0, 0, 1]")
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class Placement:
+    """The workpiece frame, the tool frame and the tool-orientation rule (see the module doc).
+
+    Parameters
+    ----------
+    workpiece_in_base : array_like, shape (4, 4)
+        Default: the identity.
+    tool_in_flange : array_like, shape (4, 4)
+        Default: the identity (TCP = flange).
+    orientation : {"constant", "tangent"}
+    tool_rotation_in_base : array_like, shape (3, 3)
+        The constant TCP orientation, or in tangent mode the frame whose z axis the tool z
+        follows as closely as possible. Default: tool z down, x along +X of the base.
+    """
+
+    workpiece_in_base: FloatArray = field(default_factory=lambda: np.eye(4))
+    tool_in_flange: FloatArray = field(default_factory=lambda: np.eye(4))
+    orientation: str = "constant"
+    tool_rotation_in_base: FloatArray = field(default_factory=lambda: TOOL_DOWN.copy())
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "workpiece_in_base", _frame("workpiece_in_base", self.workpiece_in_base, 4)
+        )
+        object.__setattr__(
+            self, "tool_in_flange", _frame("tool_in_flange", self.tool_in_flange, 4)
+        )
+        object.__setattr__(
+            self,
+            "tool_rotation_in_base",
+            _frame("tool_rotation_in_base", self.tool_rotation_in_base, 3),
+        )
+        if self.orientation not in MODES:
+            raise InvalidInputError(
+                f"orientation is {self.orientation!r}; expected one of {', '.join(MODES)}"
+            )
+
+    @property
+    def flange_in_tool(self) -> FloatArray:
+        """Inverse of ``tool_in_flange``, shape (4, 4)."""
+        inverse = np.eye(4)
+        rot = self.tool_in_flange[:3, :3]
+        inverse[:3, :3] = rot.T
+        inverse[:3, 3] = -rot.T @ self.tool_in_flange[:3, 3]
+        return inverse
+
+
+def paper_placement() -> Placement:
+    """The paper scenario's placement (``shared/kr16-2.md``): the star's origin at
+    (800, 0, 800) mm in the base frame, no rotation, tool z down and x along +X, TCP = flange."""
+    workpiece = np.eye(4)
+    workpiece[:3, 3] = [0.8, 0.0, 0.8]
+    return Placement(workpiece_in_base=workpiece)
+
+
+def _points(name: str, value: ArrayLike, n: int | None = None) -> FloatArray:
+    array = np.asarray(value, dtype=float)
+    if array.ndim != 2 or array.shape[1] != 3 or (n is not None and len(array) != n):
+        expected = f"({n}, 3)" if n is not None else "(n, 3)"
+        raise InvalidInputError(f"{name} has shape {array.shape}; expected {expected}")
+    finite = np.all(np.isfinite(array), axis=1)
+    if not np.all(finite):
+        k = int(np.flatnonzero(~finite)[0])
+        raise InvalidInputError(f"{name}[{k}] is {array[k]}; expected finite values (m)")
+    return array
+
+
+def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
+    result: FloatArray = np.einsum("...i,...i->...", a, b)
+    return result
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+_BINOMIAL = ((1,), (1, 1), (1, 2, 1), (1, 3, 3, 1))
+
+
+def _leibniz(a: Jet, b: Jet, product: Callable[[FloatArray, FloatArray], FloatArray]) -> Jet:
+    """Derivatives of ``product(a, b)`` (bilinear) by the Leibniz rule."""
+    out = []
+    for k in range(min(len(a), len(b))):
+        term = product(a[0], b[k])
+        for i in range(1, k + 1):
+            term = term + _BINOMIAL[k][i] * product(a[i], b[k - i])
+        out.append(term)
+    return out
+
+
+def _scale(f: Jet, v: Jet) -> Jet:
+    return _leibniz(f, v, lambda x, y: x[..., None] * y)
+
+
+def _normalize(v: Jet) -> Jet:
+    """Derivatives of ``v / |v|``: ``g = r^(-1/2)`` of ``r = v . v`` by Faa di Bruno."""
+    r = _leibniz(v, v, _dot)
+    g0 = r[0] ** -0.5
+    d1, d2, d3 = -0.5 * g0 / r[0], 0.75 * g0 / r[0] ** 2, -1.875 * g0 / r[0] ** 3
+    g = [g0]
+    if len(v) > 1:
+        g.append(d1 * r[1])
+    if len(v) > 2:
+        g.append(d2 * r[1] ** 2 + d1 * r[2])
+    if len(v) > 3:
+        g.append(d3 * r[1] ** 3 + 3 * d2 * r[1] * r[2] + d1 * r[3])
+    return _scale(g, v)
+
+
+def tangent_frame(tangent: Jet, reference_z: FloatArray) -> list[FloatArray]:
+    """Rotation ``[x, y, z]`` (columns) with x along ``tangent`` and z closest to
+    ``reference_z``, and its s-derivatives.
+
+    Parameters
+    ----------
+    tangent : list of ndarray, each shape (n, 3)
+        The tangent and its s-derivatives (up to third order).
+    reference_z : ndarray, shape (3,)
+
+    Returns
+    -------
+    list of ndarray, each shape (n, 3, 3)
+        ``[R, R', R'', R''']`` (as many as ``tangent`` has entries).
+    """
+    x = _normalize(tangent)
+    d_x = [_dot(reference_z, xk) for xk in x]
+    sine = np.sqrt(np.maximum(0.0, 1.0 - d_x[0] ** 2))
+    bad = np.flatnonzero(sine < TANGENT_MIN_SINE)
+    if bad.size:
+        raise InvalidInputError(
+            f"tangent orientation: the path tangent at sample {bad[0]} is parallel to the tool "
+            f"reference z axis {reference_z}; expected an angle between them"
+        )
+    projection = _scale(d_x, x)
+    z = _normalize([(reference_z - projection[0])] + [-p for p in projection[1:]])
+    y = _leibniz(z, x, _cross)
+    return [np.stack([xk, yk, zk], axis=-1) for xk, yk, zk in zip(x, y, z, strict=True)]
+
+
+def _orientation(placement: Placement, tangent: Jet | None, n: int) -> list[FloatArray]:
+    if placement.orientation == "constant":
+        rot = np.broadcast_to(placement.tool_rotation_in_base, (n, 3, 3))
+        return [rot] + [np.zeros((n, 3, 3))] * (len(tangent) - 1 if tangent else 0)
+    if tangent is None:
+        raise InvalidInputError(
+            "tangent orientation needs the path tangent (and its derivatives); expected "
+            "tangents to be given"
+        )
+    rot_w = placement.workpiece_in_base[:3, :3]
+    in_base = [t @ rot_w.T for t in tangent]
+    return tangent_frame(in_base, placement.tool_rotation_in_base[:, 2])
+
+
+def tcp_poses(
+    placement: Placement, position: ArrayLike, tangent: ArrayLike | None = None
+) -> FloatArray:
+    """TCP poses in the base frame for path points (and tangents) in the workpiece frame.
+
+    Parameters
+    ----------
+    placement : Placement
+    position : array_like, shape (n, 3)
+        Path points in the workpiece frame (m).
+    tangent : array_like, shape (n, 3), optional
+        Path tangents in the workpiece frame; needed in tangent mode.
+
+    Returns
+    -------
+    ndarray, shape (n, 4, 4)
+    """
+    points = _points("position", position)
+    n = len(points)
+    tangents = None if tangent is None else [_points("tangent", tangent, n)]
+    rot = _orientation(placement, tangents, n)[0]
+    poses = np.zeros((n, 4, 4))
+    poses[:, :3, :3] = rot
+    poses[:, :3, 3] = points @ placement.workpiece_in_base[:3, :3].T
+    poses[:, :3, 3] += placement.workpiece_in_base[:3, 3]
+    poses[:, 3, 3] = 1.0
+    return poses
+
+
+def flange_poses(placement: Placement, tcp: FloatArray) -> FloatArray:
+    """Flange poses (n, 4, 4) holding the TCP at ``tcp`` (n, 4, 4): ``tcp @ flange_in_tool``."""
+    if np.array_equal(placement.tool_in_flange, np.eye(4)):
+        return tcp
+    result: FloatArray = tcp @ placement.flange_in_tool
+    return result
+
+
+@dataclass(frozen=True, eq=False)
+class TcpMotion:
+    """The TCP pose along the path and its s-derivatives, in the base frame.
+
+    Attributes
+    ----------
+    pose : ndarray, shape (n, 4, 4)
+        TCP poses.
+    position : list of 4 ndarray, each shape (n, 3)
+        ``p, p', p'', p'''`` (m, m/m, 1/m, 1/m^2).
+    omega : list of 3 ndarray, each shape (n, 3)
+        Angular rate ``w`` with ``R' = [w]x R`` and its first two s-derivatives (rad/m, ...).
+    """
+
+    pose: FloatArray
+    position: list[FloatArray]
+    omega: list[FloatArray]
+
+
+def tcp_motion(
+    placement: Placement,
+    position: ArrayLike,
+    c_s: ArrayLike,
+    c_ss: ArrayLike,
+    c_sss: ArrayLike,
+    c_ssss: ArrayLike | None = None,
+) -> TcpMotion:
+    """TCP pose and its s-derivatives from path points and their s-derivatives.
+
+    Parameters
+    ----------
+    placement : Placement
+    position, c_s, c_ss, c_sss : array_like, each shape (n, 3)
+        The path point ``C(s)`` in the workpiece frame and its first three arc-length
+        derivatives (``c_s`` is the unit tangent).
+    c_ssss : array_like, shape (n, 3), optional
+        Fourth derivative; needed in tangent mode (the tool's angular acceleration rate
+        ``w''`` depends on it).
+
+    Returns
+    -------
+    TcpMotion
+
+    Notes
+    -----
+    The angular rate of an orthonormal frame with columns ``r_i`` is
+    ``w = 1/2 sum_i r_i x r_i'``; differentiating, ``w' = 1/2 sum_i r_i x r_i''`` and
+    ``w'' = 1/2 sum_i (r_i' x r_i'' + r_i x r_i''')``.
+    """
+    points = _points("position", position)
+    n = len(points)
+    derivs = [_points(name, value, n) for name, value in
+              (("c_s", c_s), ("c_ss", c_ss), ("c_sss", c_sss))]  # fmt: skip
+    rot_w = placement.workpiece_in_base[:3, :3]
+    p = [points @ rot_w.T + placement.workpiece_in_base[:3, 3]] + [d @ rot_w.T for d in derivs]
+    if placement.orientation == "tangent":
+        if c_ssss is None:
+            raise InvalidInputError(
+                "c_ssss is missing; expected the path's fourth s-derivative in tangent mode"
+            )
+        tangent: Jet | None = derivs + [_points("c_ssss", c_ssss, n)]
+    else:
+        tangent = None
+    if tangent is None:
+        rot = np.broadcast_to(placement.tool_rotation_in_base, (n, 3, 3))
+        omega = [np.zeros((n, 3)) for _ in range(3)]
+    else:
+        frames = _orientation(placement, tangent, n)
+        rot = frames[0]
+        cols = [[f[..., i] for f in frames] for i in range(3)]
+        omega = [np.zeros((n, 3)) for _ in range(3)]
+        for c in cols:
+            omega[0] += 0.5 * _cross(c[0], c[1])
+            omega[1] += 0.5 * _cross(c[0], c[2])
+            omega[2] += 0.5 * (_cross(c[1], c[2]) + _cross(c[0], c[3]))
+    pose = np.zeros((n, 4, 4))
+    pose[:, :3, :3] = rot
+    pose[:, :3, 3] = p[0]
+    pose[:, 3, 3] = 1.0
+    return TcpMotion(pose=pose, position=p, omega=omega)
