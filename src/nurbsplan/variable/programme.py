@@ -4,7 +4,8 @@ Unknowns: the B-spline coefficients ``c`` of ``x(s) = sd^2`` on ``[s_a, s_b]``. 
 constraint point ``s_k`` (``x_k = B0 c``, ``x'_k = B1 c``, ``x''_k = B2 c``):
 
 - speed bounds: ``x_k <= u_k`` with ``u_k <= hard_k^2`` (feedrate, joint velocity, chord error,
-  normal acceleration; linear and exact);
+  normal acceleration; linear and exact), and every coefficient ``<= F_max^2`` (by the convex
+  hull property this holds the feedrate between the points too);
 - joint acceleration: ``|q''_i x + q'_i x' / 2| <= A_i`` (linear and exact);
 - tangential acceleration ``|x' / 2| <= A_m`` and jerk ``sd |x'' / 2| <= J_m``;
 - joint jerk ``sd |q'''_i x + 3/2 q''_i x' + 1/2 q'_i x''| <= J_i``.
@@ -178,7 +179,9 @@ def solve_programme(
     b_ub = np.concatenate(rhs_rows)
     n = prog.n_coefficients
     lower = np.zeros(n)
-    upper = np.full(n, np.inf)
+    # A B-spline lies in the convex hull of its coefficients, so bounding every coefficient by
+    # F_max^2 holds the feedrate exactly between the constraint points too.
+    upper = np.full(n, limits.feedrate**2 / xref)
     # clamped spline: x(s_a) = c_0, x'(s_a) ~ c_1 - c_0; same at the end
     for idx, val in ((0, prog.x_start), (1, prog.x_start), (n - 2, prog.x_end),
                      (n - 1, prog.x_end)):
