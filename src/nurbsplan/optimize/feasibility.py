@@ -1,0 +1,267 @@
+"""One trial of a constant-feedrate plan: S-curve at (F, A_m, J_m) -> 1 kHz joint trajectory ->
+limit check, and the feedrate-independent facts that decide feasibility before any search.
+
+The joint path geometry does not depend on the feedrate law (docs/architecture.md): a
+:class:`FeedrateProblem` tabulates ``q(s)`` and its s-derivatives once
+(:mod:`nurbsplan.optimize.path_table`) and each trial only re-samples it at the trial's arc
+lengths and combines it with the law's ``sd, sdd, sddd`` by the chain rule::
+
+    qd   = q' sd
+    qdd  = q'' sd^2 + q' sdd
+    qddd = q''' sd^3 + 3 q'' sd sdd + q' sddd
+
+The limit check is the library's one check, :func:`nurbsplan.limits.check_limits`, on that
+trajectory (analytic derivatives and the finite differences a 1 kHz controller sees), plus the
+profile's own tangential acceleration and jerk against ``A_m`` and ``J_m``.
+
+Feedrate-independent bound (why many placements admit no feedrate): every S-curve starts and
+ends at rest with jerk ``+-J_m`` (phase 1 and phase 7), where ``sd = sdd = 0``, so there
+``qddd_i = q_i'(s) J_m`` whatever ``F`` is. If ``|q_i'(0)| J_m`` or ``|q_i'(L)| J_m`` exceeds
+joint i's jerk limit, no constant feedrate works with that ``J_m``: :func:`rest_jerk_bound`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nurbsplan.optimize.path_table import JointPathTable
+from nurbsplan.profile import SCurveProfile, plan_scurve
+from nurbsplan.robot.model import JointLimits
+
+Array = NDArray[np.float64]
+
+QUANTITIES = ("position", "velocity", "acceleration", "jerk", "path_acceleration", "path_jerk")
+"""Names of the checked quantities; ``path_*`` are the tangential ones against A_m, J_m."""
+
+PATH_LIMIT_RTOL = 1e-9
+"""Slack on the profile's own |a| <= A_m and |j| <= J_m: the closed-form S-curve hits its
+limits exactly, up to round-off of its phase integration."""
+
+__all__ = [
+    "PATH_LIMIT_RTOL",
+    "QUANTITIES",
+    "BindingConstraint",
+    "FeedrateEvaluation",
+    "FeedrateProblem",
+    "SampledPlan",
+    "grid_times",
+]
+
+
+@dataclass(frozen=True)
+class BindingConstraint:
+    """The worst (largest) limit ratio of a trial and where it happens.
+
+    Attributes
+    ----------
+    joint : int
+        Joint number 1..6 (KUKA's A1..A6); 0 for the tangential ``path_*`` quantities.
+    quantity : str
+        One of :data:`QUANTITIES`.
+    ratio : float
+        |value| / limit (dimensionless); feasible iff <= 1 (position: distance past the range,
+        reported as 1 + excess / range width).
+    sample : int
+        Sample index on the 1 kHz grid (-1 for a bound that is not tied to a sample).
+    t : float
+        Time of the sample (s).
+    s : float
+        Arc length of the sample (m).
+    """
+
+    joint: int
+    quantity: str
+    ratio: float
+    sample: int
+    t: float
+    s: float
+
+    def describe(self) -> str:
+        """One line in the paper's units, e.g. ``"A4 jerk at 1.3 x its limit (t = ...)"``."""
+        who = f"A{self.joint} {self.quantity}" if self.joint else self.quantity.replace("_", " ")
+        where = (
+            f"t = {self.t:.4f} s, s = {self.s * 1e3:.3f} mm"
+            if self.sample >= 0
+            else (f"s = {self.s * 1e3:.3f} mm")
+        )
+        return f"{who} at {self.ratio:.6g} x its limit ({where})"
+
+
+@dataclass(frozen=True)
+class FeedrateEvaluation:
+    """One trial plan: its limits, duration and worst ratio.
+
+    Attributes
+    ----------
+    feedrate, acceleration, jerk : float
+        F (m/s), A_m (m/s^2), J_m (m/s^3) of the S-curve.
+    duration : float
+        Machining time (s).
+    samples : int
+        Samples on the 1 kHz grid.
+    binding : BindingConstraint
+        The largest ratio over all joints, quantities and samples.
+    ratios : ndarray, shape (6, 4)
+        Largest ratio per joint (rows A1..A6) and quantity (position, velocity, acceleration,
+        jerk).
+    """
+
+    feedrate: float
+    acceleration: float
+    jerk: float
+    duration: float
+    samples: int
+    binding: BindingConstraint
+    ratios: Array
+
+    @property
+    def feasible(self) -> bool:
+        """Every ratio <= 1."""
+        return self.binding.ratio <= 1.0
+
+
+GRID_RTOL = 1e-9
+"""Round-off absorbed when counting grid samples: N = ceil(duration / T - GRID_RTOL) + 1
+(docs/architecture.md, *Sample grid*)."""
+
+
+def grid_times(duration: float, period: float) -> Array:
+    """The 1 kHz grid ``t_k = k T``, ``k = 0 .. ceil(duration / T) - 1 + 1`` (s), shape (N,)."""
+    n = int(np.ceil(duration / period - GRID_RTOL)) + 1
+    return np.arange(n, dtype=float) * float(period)
+
+
+@dataclass(frozen=True)
+class SampledPlan:
+    """A trial's 1 kHz joint trajectory (arrays shape (N,) and (N, 6), SI units)."""
+
+    profile: SCurveProfile
+    t: Array
+    s: Array
+    q: Array
+    qd: Array
+    qdd: Array
+    qddd: Array
+
+
+def _worst_per_joint(values: Array, limit: Array) -> tuple[Array, Array]:
+    """Largest |value| / limit per joint and its sample, for values shape (n, 6)."""
+    ratio = np.abs(values) / limit
+    idx = np.argmax(ratio, axis=0)
+    return ratio[idx, np.arange(ratio.shape[1])], idx
+
+
+@dataclass(frozen=True)
+class FeedrateProblem:
+    """Everything a constant-feedrate trial needs that does not depend on (F, A_m, J_m).
+
+    Attributes
+    ----------
+    table : JointPathTable
+        The joint path q(s) and its s-derivatives, tabulated once.
+    limits : JointLimits
+        Joint position range (rad) and velocity, acceleration, jerk limits (rad/s^k).
+    period : float
+        Sampling period T (s), default 1 ms (the paper).
+    """
+
+    table: JointPathTable
+    limits: JointLimits
+    period: float = 1e-3
+
+    @property
+    def length(self) -> float:
+        """Path length L (m)."""
+        return self.table.length
+
+    def profile(self, feedrate: float, acceleration: float, jerk: float) -> SCurveProfile:
+        """The S-curve over the path (``nurbsplan.profile.plan_scurve``)."""
+        return plan_scurve(self.length, feedrate, acceleration, jerk)
+
+    def duration(self, feedrate: float, acceleration: float, jerk: float) -> float:
+        """Machining time (s) of the S-curve: the objective, closed form and cheap."""
+        return self.profile(feedrate, acceleration, jerk).duration
+
+    def sample(self, feedrate: float, acceleration: float, jerk: float) -> SampledPlan:
+        """The 1 kHz joint trajectory of the S-curve at (F, A_m, J_m), by the chain rule."""
+        profile = self.profile(feedrate, acceleration, jerk)
+        t = grid_times(profile.duration, self.period)
+        state = profile.evaluate(t)
+        s = np.clip(state.s, 0.0, self.length)
+        q, q1, q2, q3 = self.table.evaluate(s)
+        v, a, j = state.v[:, None], state.a[:, None], state.j[:, None]
+        qd = q1 * v
+        qdd = q2 * v * v + q1 * a
+        qddd = q3 * (v * v * v) + 3.0 * q2 * (v * a) + q1 * j
+        return SampledPlan(profile, t, s, q, qd, qdd, qddd)
+
+    def check(self, plan: SampledPlan) -> tuple[Array, BindingConstraint]:
+        """Largest ratio per joint and quantity (shape (6, 4)) and the worst one overall."""
+        lim, period = self.limits, self.period
+        centre, half = 0.5 * (lim.upper + lim.lower), 0.5 * (lim.upper - lim.lower)
+        ratios = np.zeros((6, 4))
+        where = np.zeros((6, 4), dtype=np.intp)
+        ratios[:, 0], where[:, 0] = _worst_per_joint(plan.q - centre, half)
+        analytic = (plan.qd, plan.qdd, plan.qddd)
+        bounds = (lim.velocity, lim.acceleration, lim.jerk)
+        for k in range(1, 4):
+            r_a, i_a = _worst_per_joint(analytic[k - 1], bounds[k - 1])
+            # finite differences of the sampled q: what a 1 kHz controller sees
+            fd = np.diff(plan.q, n=k, axis=0) / period**k
+            r_f, i_f = _worst_per_joint(fd, bounds[k - 1]) if fd.shape[0] else (r_a, i_a)
+            use_fd = r_f > r_a
+            ratios[:, k] = np.where(use_fd, r_f, r_a)
+            where[:, k] = np.where(use_fd, i_f, i_a)
+        joint, quantity = np.unravel_index(int(np.argmax(ratios)), ratios.shape)
+        worst = BindingConstraint(
+            joint=int(joint) + 1,
+            quantity=QUANTITIES[int(quantity)],
+            ratio=float(ratios[joint, quantity]),
+            sample=int(where[joint, quantity]),
+            t=float(plan.t[where[joint, quantity]]),
+            s=float(plan.s[where[joint, quantity]]),
+        )
+        prof = plan.profile
+        state = prof.evaluate(plan.t)
+        path = (
+            ("path_acceleration", np.abs(state.a) / prof.acceleration),
+            ("path_jerk", np.abs(state.j) / prof.jerk),
+        )
+        for name, r in path:
+            i = int(np.argmax(r))
+            if r[i] > 1.0 + PATH_LIMIT_RTOL and r[i] > worst.ratio:
+                worst = BindingConstraint(
+                    0, name, float(r[i]), i, float(plan.t[i]), float(plan.s[i])
+                )
+        return ratios, worst
+
+    def evaluate(self, feedrate: float, acceleration: float, jerk: float) -> FeedrateEvaluation:
+        """One trial: sample the plan at (F, A_m, J_m) and check every limit."""
+        plan = self.sample(feedrate, acceleration, jerk)
+        ratios, worst = self.check(plan)
+        return FeedrateEvaluation(
+            feedrate=feedrate,
+            acceleration=acceleration,
+            jerk=jerk,
+            duration=plan.profile.duration,
+            samples=plan.t.size,
+            binding=worst,
+            ratios=ratios,
+        )
+
+    def rest_jerk_bound(self, jerk: float) -> BindingConstraint:
+        """Feedrate-independent jerk ratio ``max_i |q_i'(s_end)| J_m / J_i`` at s = 0 and L.
+
+        Every S-curve holds jerk ``+-J_m`` at rest at both ends (``sd = sdd = 0``), where
+        ``qddd = q'(s) J_m`` for every F: a ratio > 1 proves no constant feedrate works.
+        """
+        ends = np.array([0.0, self.length])
+        q1 = self.table.evaluate(ends)[1]
+        ratio = np.abs(q1) * jerk / self.limits.jerk  # (2, 6)
+        end, joint = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+        return BindingConstraint(
+            int(joint) + 1, "jerk", float(ratio[end, joint]), -1, float("nan"), float(ends[end])
+        )
