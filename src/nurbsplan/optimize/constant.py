@@ -326,8 +326,9 @@ def optimal_constant_feedrate(
         Non-positive or non-finite limits or bounds.
     """
     lo, hi = _check_bounds("bounds", bounds)
-    _check_bounds("(acceleration, jerk)", (acceleration, acceleration * 2))
-    _check_bounds("(jerk, 2 jerk)", (jerk, jerk * 2))
+    for name, value in (("acceleration", acceleration), ("jerk", jerk)):
+        if not (np.isfinite(value) and value > 0):
+            raise InvalidInputError(f"{name} is {value!r}; expected a finite value > 0")
     trials = _Trials(problem)
     x0 = np.log(np.clip(float(initial), lo, hi))
     search = pattern_search(

@@ -1,0 +1,119 @@
+"""Constant-feedrate optimum on analytic joint paths (closed-form optima), infeasibility with its
+proof, non-monotone feasibility, and the (F, A_m, J_m) extension."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nurbsplan import InfeasibleError
+from nurbsplan.optimize.constant import (
+    ABOVE_RTOL,
+    ConstantFeedrateResult,
+    Status,
+    optimal_constant_feedrate,
+    optimal_feedrate_and_limits,
+)
+from nurbsplan.optimize.feasibility import BindingConstraint, FeedrateEvaluation, FeedrateProblem
+from nurbsplan.optimize.path_table import PathDerivatives, tabulate_path
+from nurbsplan.robot.model import kr16_2_limits
+
+LIMITS = kr16_2_limits()
+
+
+def _linear_path(slopes: np.ndarray, offsets: np.ndarray, length: float) -> FeedrateProblem:
+    """Joint path q(s) = offsets + slopes s: q' = slopes, q'' = q''' = 0."""
+
+    def source(s: np.ndarray) -> PathDerivatives:
+        s = np.asarray(s)[:, None]
+        zero = np.zeros((s.shape[0], 6))
+        return offsets + slopes * s, np.broadcast_to(slopes, zero.shape).copy(), zero, zero
+
+    return FeedrateProblem(tabulate_path(source, length, nodes=9), LIMITS)
+
+
+def _relative_resolution(result: ConstantFeedrateResult) -> float:
+    """Relative F resolution of the answer: the search's last failed log-F step or the
+    bisection tolerance, whichever produced F*."""
+    return float(np.exp(result.search.history.mesh[-2] * np.log(30.0)) - 1.0)
+
+
+def test_circle_law_joint_one_velocity_gives_f_star_equal_r_v1() -> None:
+    # A circle of radius r about the base axis at constant height and tool orientation turns
+    # A1 (and A6) at sd / r; A1's velocity limit then gives F* = r V1 if A_m, J_m are loose:
+    # A1 acceleration a / r <= A1 and jerk j / r <= J1 hold for A_m = 1, J_m = 5, r = 0.5.
+    r = 0.5
+    slopes = np.array([1 / r, 0, 0, 0, 0, -1 / r])
+    problem = _linear_path(slopes, np.array([-3.0, -0.5, 0.3, 0.0, 1.0, 3.0]), 3.0)
+    res = optimal_constant_feedrate(problem, 1.0, 5.0, bounds=(0.1, 3.0), initial=0.3)
+    f_star = r * LIMITS.velocity[0]
+    assert res.status is Status.OPTIMAL
+    assert res.feedrate <= f_star  # never past the limit
+    assert (f_star - res.feedrate) / f_star <= 1e-7  # the bisection's BISECTION_RTOL
+    assert (f_star - res.pattern_search_feedrate) / f_star <= _relative_resolution(res)
+    assert res.binding.joint == 1 and res.binding.quantity == "velocity"
+    assert res.ratio_at_optimum <= 1.0
+    assert res.above is not None and res.above.binding.ratio > 1.0
+    assert res.above.binding.ratio == pytest.approx(1.0 + ABOVE_RTOL, rel=1e-6)
+    assert res.duration == pytest.approx(problem.duration(res.feedrate, 1.0, 5.0), rel=0)
+    assert res.scan.feasible_intervals == 1
+
+
+def test_rest_jerk_bound_proves_infeasibility() -> None:
+    # A4 moves 2 rad per metre: at rest with jerk J_m = 20 m/s^3 its jerk is 40 rad/s^3 >
+    # 1500 deg/s^3 = 26.18 rad/s^3, for every F.
+    slopes = np.array([0, 0, 0, 2.0, 0, 0])
+    problem = _linear_path(slopes, np.zeros(6), 0.6)
+    res = optimal_constant_feedrate(problem)
+    assert res.status is Status.INFEASIBLE and not res.feasible
+    assert np.isnan(res.feedrate) and np.isnan(res.duration) and res.above is None
+    assert res.rest_jerk_bound.joint == 4 and res.rest_jerk_bound.quantity == "jerk"
+    assert res.rest_jerk_bound.ratio == pytest.approx(40.0 / LIMITS.jerk[3], rel=1e-12)
+    assert res.binding.joint == 4 and res.binding.quantity == "jerk"
+    assert res.ratio_at_optimum >= res.rest_jerk_bound.ratio * (1 - 1e-12)
+    assert "A4 jerk" in res.message and "every feedrate" in res.message
+    with pytest.raises(InfeasibleError, match="A4 jerk"):
+        res.require()
+
+
+def test_extension_rescues_the_infeasible_case_with_closed_form_optimum() -> None:
+    # Same path: the limits are c F <= V4, c A <= A4, c J <= J4 with c = 2 rad/m, and T falls
+    # in F, A and J, so the optimum is F = 1 (box), A = 0.5 (box), J = J4 / c.
+    c = 2.0
+    problem = _linear_path(np.array([0, 0, 0, c, 0, 0]), np.zeros(6), 0.6)
+    res = optimal_feedrate_and_limits(
+        problem,
+        feedrate_bounds=(0.01, 1.0),
+        acceleration_bounds=(0.05, 0.5),
+        jerk_bounds=(0.1, 20.0),
+    )
+    assert res.status is Status.OPTIMAL
+    j_star = LIMITS.jerk[3] / c
+    assert res.feedrate == pytest.approx(1.0, rel=0) and res.acceleration == pytest.approx(0.5)
+    assert res.jerk <= j_star and (j_star - res.jerk) / j_star < 1e-4  # log-box mesh step
+    assert res.ratio_at_optimum <= 1.0 and res.binding.quantity == "jerk"
+
+
+class _IslandProblem:
+    """Stub problem whose feasibility in F is two islands, [0.03, 0.06] and [0.1, 0.2] m/s."""
+
+    length = 1.0
+
+    def duration(self, f: float, a: float, j: float) -> float:
+        return self.length / f + f / a + a / j
+
+    def evaluate(self, f: float, a: float, j: float) -> FeedrateEvaluation:
+        ratio = 1.0 + min(abs(f - 0.045) - 0.015, abs(f - 0.15) - 0.05)
+        worst = BindingConstraint(2, "acceleration", ratio, 0, 0.0, 0.0)
+        return FeedrateEvaluation(f, a, j, self.duration(f, a, j), 10, worst, np.zeros((6, 4)))
+
+    def rest_jerk_bound(self, j: float) -> BindingConstraint:
+        return BindingConstraint(1, "jerk", 0.1, -1, float("nan"), 0.0)
+
+
+def test_non_monotone_feasibility_is_found_and_reported() -> None:
+    res = optimal_constant_feedrate(_IslandProblem(), initial=0.035)  # type: ignore[arg-type]
+    assert res.status is Status.OPTIMAL
+    assert res.scan.feasible_intervals == 2 and "not monotone" in res.message
+    assert 0.0 <= 0.2 - res.feedrate <= 1e-7 * 0.2  # the higher island's edge, by bisection
+    assert res.ratio_at_optimum <= 1.0
