@@ -12,9 +12,9 @@ from nurbsplan.optimize.constant import (
     ConstantFeedrateResult,
     Status,
     optimal_constant_feedrate,
-    optimal_feedrate_and_limits,
 )
 from nurbsplan.optimize.feasibility import BindingConstraint, FeedrateEvaluation, FeedrateProblem
+from nurbsplan.optimize.joint_aware import optimal_feedrate_and_limits
 from nurbsplan.optimize.path_table import PathDerivatives, tabulate_path
 from nurbsplan.robot.model import kr16_2_limits
 

@@ -1,8 +1,24 @@
-"""Optimisers that loop back upstream: a generic generalised pattern search and the paper's
-time-optimal constant feedrate (with the joint-aware (F, A_m, J_m) extension)."""
+"""Optimisers that loop back upstream: a generic generalised pattern search
+(:mod:`~nurbsplan.optimize.pattern_search`), the paper's time-optimal constant feedrate
+(:mod:`~nurbsplan.optimize.constant`, trials in :mod:`~nurbsplan.optimize.feasibility` on a
+joint-path table from :mod:`~nurbsplan.optimize.path_table`) and the joint-aware
+(F, A_m, J_m) extension (:mod:`~nurbsplan.optimize.joint_aware`)."""
 
 from __future__ import annotations
 
+from nurbsplan.optimize.constant import (
+    ConstantFeedrateResult,
+    FeedrateScan,
+    Status,
+    optimal_constant_feedrate,
+)
+from nurbsplan.optimize.feasibility import (
+    BindingConstraint,
+    FeedrateEvaluation,
+    FeedrateProblem,
+    feedrate_problem,
+)
+from nurbsplan.optimize.joint_aware import JointAwareResult, optimal_feedrate_and_limits
 from nurbsplan.optimize.pattern_search import (
     MESH_RTOL,
     PatternSearchHistory,
@@ -14,9 +30,19 @@ from nurbsplan.optimize.pattern_search import (
 
 __all__ = [
     "MESH_RTOL",
+    "BindingConstraint",
+    "ConstantFeedrateResult",
+    "FeedrateEvaluation",
+    "FeedrateProblem",
+    "FeedrateScan",
+    "JointAwareResult",
     "PatternSearchHistory",
     "PatternSearchOptions",
     "PatternSearchResult",
+    "Status",
     "StopReason",
+    "feedrate_problem",
+    "optimal_constant_feedrate",
+    "optimal_feedrate_and_limits",
     "pattern_search",
 ]

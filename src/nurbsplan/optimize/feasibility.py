@@ -23,13 +23,20 @@ joint i's jerk limit, no constant feedrate works with that ``J_m``: :func:`rest_
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from nurbsplan.optimize.path_table import JointPathTable
+from nurbsplan.arclength import ArcLength, arc_length
+from nurbsplan.errors import InvalidInputError
+from nurbsplan.nurbs import NurbsCurve
+from nurbsplan.optimize.path_table import JointPathTable, tabulate_path
 from nurbsplan.profile import SCurveProfile, plan_scurve
-from nurbsplan.robot.model import JointLimits
+from nurbsplan.robot.model import JointLimits, RobotModel
+
+if TYPE_CHECKING:
+    from nurbsplan.robot.placement import Placement
 
 Array = NDArray[np.float64]
 
@@ -47,6 +54,7 @@ __all__ = [
     "FeedrateEvaluation",
     "FeedrateProblem",
     "SampledPlan",
+    "feedrate_problem",
     "grid_times",
 ]
 
@@ -265,3 +273,52 @@ class FeedrateProblem:
         return BindingConstraint(
             int(joint) + 1, "jerk", float(ratio[end, joint]), -1, float("nan"), float(ends[end])
         )
+
+
+def feedrate_problem(
+    curve: NurbsCurve,
+    robot: RobotModel,
+    placement: Placement,
+    period: float = 1e-3,
+    arc: ArcLength | None = None,
+    nodes: int = 257,
+) -> FeedrateProblem:
+    """Tabulate the joint path of ``curve`` for ``robot`` at ``placement`` once, for many trials.
+
+    Parameters
+    ----------
+    curve : NurbsCurve
+        Tool path (m, workpiece frame).
+    robot : RobotModel
+        Kinematics and limits (``robot.limits``).
+    placement : Placement
+        Where the workpiece and tool are (``nurbsplan.robot.placement``).
+    period : float
+        Sampling period T (s), > 0.
+    arc : ArcLength, optional
+        Arc-length table of ``curve`` (computed if not given).
+    nodes : int
+        First node count of the table (refined until :data:`TABLE_RTOL` holds).
+
+    Returns
+    -------
+    FeedrateProblem
+
+    Raises
+    ------
+    InvalidInputError
+        Bad period, or a joint path the table cannot represent to its tolerance.
+    UnreachableError
+        The path leaves the workspace (from the IK).
+    """
+    from nurbsplan.robot.joint_path import joint_path
+
+    if not (np.isfinite(period) and period > 0):
+        raise InvalidInputError(f"period is {period!r}; expected a finite period > 0 (s)")
+    arc = arc if arc is not None else arc_length(curve)
+
+    def source(s: Array) -> tuple[Array, Array, Array, Array]:
+        path = joint_path(curve, robot, placement, s, arc=arc)
+        return path.q, path.q_s, path.q_ss, path.q_sss
+
+    return FeedrateProblem(tabulate_path(source, arc.length, nodes=nodes), robot.limits, period)
