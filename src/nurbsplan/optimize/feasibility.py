@@ -144,11 +144,15 @@ def grid_times(duration: float, period: float) -> Array:
 
 @dataclass(frozen=True)
 class SampledPlan:
-    """A trial's 1 kHz joint trajectory (arrays shape (N,) and (N, 6), SI units)."""
+    """A trial's 1 kHz joint trajectory: ``t, s, a, j`` shape (N,) (s, m, m/s^2, m/s^3: the
+    law's time, arc length, tangential acceleration and jerk) and ``q, qd, qdd, qddd`` shape
+    (N, 6) (rad/s^k)."""
 
     profile: SCurveProfile
     t: Array
     s: Array
+    a: Array
+    j: Array
     q: Array
     qd: Array
     qdd: Array
@@ -204,7 +208,7 @@ class FeedrateProblem:
         qd = q1 * v
         qdd = q2 * v * v + q1 * a
         qddd = q3 * (v * v * v) + 3.0 * q2 * (v * a) + q1 * j
-        return SampledPlan(profile, t, s, q, qd, qdd, qddd)
+        return SampledPlan(profile, t, s, state.a, state.j, q, qd, qdd, qddd)
 
     def check(self, plan: SampledPlan) -> tuple[Array, BindingConstraint]:
         """Largest ratio per joint and quantity (shape (6, 4)) and the worst one overall."""
@@ -215,10 +219,11 @@ class FeedrateProblem:
         ratios[:, 0], where[:, 0] = _worst_per_joint(plan.q - centre, half)
         analytic = (plan.qd, plan.qdd, plan.qddd)
         bounds = (lim.velocity, lim.acceleration, lim.jerk)
+        fd = plan.q
         for k in range(1, 4):
             r_a, i_a = _worst_per_joint(analytic[k - 1], bounds[k - 1])
             # finite differences of the sampled q: what a 1 kHz controller sees
-            fd = np.diff(plan.q, n=k, axis=0) / period**k
+            fd = np.diff(fd, axis=0) / period
             r_f, i_f = _worst_per_joint(fd, bounds[k - 1]) if fd.shape[0] else (r_a, i_a)
             use_fd = r_f > r_a
             ratios[:, k] = np.where(use_fd, r_f, r_a)
@@ -233,10 +238,9 @@ class FeedrateProblem:
             s=float(plan.s[where[joint, quantity]]),
         )
         prof = plan.profile
-        state = prof.evaluate(plan.t)
         path = (
-            ("path_acceleration", np.abs(state.a) / prof.acceleration),
-            ("path_jerk", np.abs(state.j) / prof.jerk),
+            ("path_acceleration", np.abs(plan.a) / prof.acceleration),
+            ("path_jerk", np.abs(plan.j) / prof.jerk),
         )
         for name, r in path:
             i = int(np.argmax(r))
