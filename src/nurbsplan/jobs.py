@@ -273,6 +273,13 @@ def _robot(t: Table, base_dir: Path) -> RobotSpec:
                 f"lower_deg[{i}]", float(np.degrees(spec.lower[i])),
                 f"a value below upper_deg[{i}] = {np.degrees(spec.upper[i]):g}",
             )
+    if urdf is not None:
+        for key, value in (("acceleration_deg_s2", spec.acceleration), ("jerk_deg_s3", spec.jerk)):
+            if value is None:
+                raise InvalidInputError(
+                    f"{lim.where(key)} is missing: a URDF has no {key.split('_')[0]} limits, "
+                    "so a job with robot.urdf must give them"
+                )
     lim.finish()
     t.finish()
     return spec

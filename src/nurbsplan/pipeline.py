@@ -1,0 +1,290 @@
+"""The whole pipeline in a few calls: plan, verify, simulate.
+
+Every planner here ends in the same independent check, :func:`verify_law`: the law is sampled
+at the scenario's period, interpolated on the NURBS (exact arc length, or the paper's Taylor
+interpolator), solved by closed-form IK at *every* sample, differentiated analytically and by
+finite differences, and checked by :func:`nurbsplan.limits.check_limits` together with the
+tangential limits. A plan whose check fails is reported as infeasible, never as a result.
+
+Example
+-------
+>>> from nurbsplan.scenario import paper_scenario
+>>> from nurbsplan.pipeline import plan_constant
+>>> outcome = plan_constant(paper_scenario())          # doctest: +SKIP
+>>> outcome.plan.duration, outcome.plan.report.passed  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from nurbsplan.arclength import curvature
+from nurbsplan.dynamics import (
+    DynamicsModel,
+    Payload,
+    PidGains,
+    SimulationOptions,
+    SimulationResult,
+    simulate,
+)
+from nurbsplan.dynamics.contour import ContourReport, contour_report
+from nurbsplan.errors import InfeasibleError
+from nurbsplan.interpolate import CartesianTrajectory, interpolate_exact, interpolate_taylor
+from nurbsplan.limits import LimitReport, check_limits
+from nurbsplan.optimize import (
+    ConstantFeedrateResult,
+    JointAwareResult,
+    feedrate_problem,
+    optimal_constant_feedrate,
+    optimal_feedrate_and_limits,
+)
+from nurbsplan.profile import plan_scurve
+from nurbsplan.robot.joint_path import JointTrajectory, joint_path, trajectory_from_path
+from nurbsplan.scenario import Scenario
+from nurbsplan.variable import (
+    PathFunction,
+    VariableLimits,
+    VariableOptions,
+    VariablePlan,
+    plan_variable,
+)
+
+#: Sampled tangential feedrate, acceleration and jerk may exceed F_max, A_m, J_m by this
+#: relative amount (round-off of the law's evaluation).
+PATH_LIMIT_RTOL = 1e-9
+
+#: Uniform grid of the joint path handed to the variable planner (points per metre of path,
+#: and at least this many in all); the planner's own 1 kHz check and :func:`verify_law` use
+#: exact IK, so the grid only steers the optimisation.
+VARIABLE_GRID_PER_M = 4000
+VARIABLE_GRID_MIN = 1001
+
+
+@dataclass(frozen=True, eq=False)
+class VerifiedPlan:
+    """A feedrate law with its sampled trajectories and the independent limit check.
+
+    Attributes
+    ----------
+    name : str
+        ``"constant"``, ``"joint_aware"``, ``"variable"``, ``"lower_bound"``.
+    law : feedrate law
+        ``duration`` and ``evaluate(t)``.
+    cartesian : CartesianTrajectory
+    joints : JointTrajectory
+        IK at every sample, analytic derivatives.
+    report : LimitReport
+        Joint limits (position, velocity, acceleration, jerk) at every sample.
+    path_ratio : dict
+        Largest ``|v|/F_max``, ``|a|/A_m``, ``|j|/J_m`` over the samples.
+    duration : float
+        Machining time (s): the law's duration.
+    """
+
+    name: str
+    law: Any
+    cartesian: CartesianTrajectory
+    joints: JointTrajectory
+    report: LimitReport
+    path_ratio: dict[str, float]
+    duration: float
+
+    @property
+    def feasible(self) -> bool:
+        """Every joint and tangential limit holds at every sample."""
+        return self.report.passed and all(
+            r <= 1 + PATH_LIMIT_RTOL for r in self.path_ratio.values()
+        )
+
+    def summary(self) -> str:
+        """One line for people."""
+        worst_path = max(self.path_ratio, key=lambda k: self.path_ratio[k])
+        return (
+            f"{self.name}: {self.duration:.4f} s; joints {self.report.summary()}; path worst "
+            f"{worst_path} ratio {self.path_ratio[worst_path]:.6g}"
+        )
+
+
+def verify_law(scenario: Scenario, law: Any, name: str) -> VerifiedPlan:
+    """Sample, interpolate, solve IK and check every limit at every sample (see module doc)."""
+    interpolate = interpolate_taylor if scenario.interpolator == "taylor" else interpolate_exact
+    if scenario.interpolator == "taylor":
+        cartesian = interpolate(scenario.curve, law, scenario.period)
+    else:
+        cartesian = interpolate_exact(scenario.curve, law, scenario.period, arc=scenario.arc)
+    path = joint_path(
+        scenario.curve, scenario.robot, scenario.placement, cartesian.s, arc=scenario.arc
+    )
+    joints = trajectory_from_path(
+        path, cartesian.t, cartesian.u, cartesian.sd, cartesian.sdd, cartesian.sddd,
+        cartesian.period,
+    )
+    report = check_limits(joints, scenario.limits)
+    path_ratio = {
+        "feedrate": float(np.max(np.abs(cartesian.sd)) / scenario.feedrate_max),
+        "acceleration": float(np.max(np.abs(cartesian.sdd)) / scenario.acceleration),
+        "jerk": float(np.max(np.abs(cartesian.sddd)) / scenario.jerk),
+    }
+    return VerifiedPlan(name, law, cartesian, joints, report, path_ratio, float(law.duration))
+
+
+@dataclass(frozen=True, eq=False)
+class ConstantOutcome:
+    """The paper's constant-feedrate optimum (and the joint-aware extension), verified.
+
+    ``plan`` is None exactly when the optimiser found no feasible feedrate (``result.message``
+    says why); ``joint_aware_plan`` likewise for the (F, A_m, J_m) search when it ran.
+    """
+
+    result: ConstantFeedrateResult
+    plan: VerifiedPlan | None
+    joint_aware: JointAwareResult | None
+    joint_aware_plan: VerifiedPlan | None
+    planning_time: float
+
+
+def plan_constant(
+    scenario: Scenario,
+    feedrate_bounds: tuple[float, float] = (1e-3, 0.5),
+    joint_aware: bool = False,
+    acceleration_bounds: tuple[float, float] = (0.05, 5.0),
+    jerk_bounds: tuple[float, float] = (1.0, 200.0),
+) -> ConstantOutcome:
+    """The paper's pattern search for the time-optimal constant feedrate, then verification.
+
+    Raises
+    ------
+    InfeasibleError
+        If the optimiser's F* fails the independent check (a defect, reported loudly rather
+        than returned).
+    """
+    start = time.perf_counter()
+    upper = min(feedrate_bounds[1], scenario.feedrate_max)
+    bounds = (min(feedrate_bounds[0], 0.5 * upper), upper)
+    problem = feedrate_problem(
+        scenario.curve, scenario.robot, scenario.placement, scenario.period, arc=scenario.arc
+    )
+    result = optimal_constant_feedrate(problem, scenario.acceleration, scenario.jerk, bounds)
+    plan = None
+    if result.feasible:
+        law = plan_scurve(scenario.arc.length, result.feedrate, scenario.acceleration,
+                          scenario.jerk)
+        plan = _require(verify_law(scenario, law, "constant"))
+    aware, aware_plan = None, None
+    if joint_aware:
+        aware = optimal_feedrate_and_limits(problem, bounds, acceleration_bounds, jerk_bounds)
+        if aware.feasible:
+            law = plan_scurve(scenario.arc.length, aware.feedrate, aware.acceleration,
+                              aware.jerk)
+            aware_plan = _require(verify_law(scenario, law, "joint_aware"), tangential=False)
+    return ConstantOutcome(result, plan, aware, aware_plan, time.perf_counter() - start)
+
+
+def _require(plan: VerifiedPlan, tangential: bool = True) -> VerifiedPlan:
+    ok = plan.report.passed and (
+        not tangential or all(r <= 1 + PATH_LIMIT_RTOL for r in plan.path_ratio.values())
+    )
+    if not ok:
+        raise InfeasibleError(
+            f"the {plan.name} plan failed the independent sample check: {plan.summary()}"
+        )
+    return plan
+
+
+def joint_path_function(scenario: Scenario) -> PathFunction:
+    """The scenario's joint path as a :class:`~nurbsplan.variable.PathFunction` (exact IK)."""
+    curve, arc = scenario.curve, scenario.arc
+    breaks = arc.s_of_u(np.unique(curve.knots))
+
+    def joints(s: np.ndarray) -> Any:
+        return joint_path(curve, scenario.robot, scenario.placement, s, arc=arc)
+
+    def kappa(s: np.ndarray) -> np.ndarray:
+        return np.asarray(curvature(curve, arc.u_of_s(s)))
+
+    return PathFunction(arc.length, joints, kappa, breaks)
+
+
+@dataclass(frozen=True, eq=False)
+class VariableOutcome:
+    """The variable-feedrate plan, verified; ``plan`` is None when it is infeasible."""
+
+    result: VariablePlan
+    plan: VerifiedPlan | None
+    planning_time: float
+
+
+def variable_limits(scenario: Scenario) -> VariableLimits:
+    """The scenario's limits in the variable planner's terms."""
+    lim = scenario.limits
+    return VariableLimits(
+        joint_velocity=lim.velocity,
+        joint_acceleration=lim.acceleration,
+        joint_jerk=lim.jerk,
+        feedrate=scenario.feedrate_max,
+        acceleration=scenario.acceleration,
+        jerk=scenario.jerk,
+        chord_error=scenario.chord_error,
+        normal_acceleration=scenario.normal_acceleration,
+    )
+
+
+def plan_variable_feedrate(scenario: Scenario) -> VariableOutcome:
+    """The time-optimal variable feedrate (beyond the paper), then verification."""
+    start = time.perf_counter()
+    result = plan_variable(
+        joint_path_function(scenario),
+        variable_limits(scenario),
+        VariableOptions(period=scenario.period),
+    )
+    plan = _require(verify_law(scenario, result.law, "variable")) if result.feasible else None
+    return VariableOutcome(result, plan, time.perf_counter() - start)
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationOutcome:
+    """A closed-loop simulation of a verified plan and its contour error."""
+
+    plan_name: str
+    result: SimulationResult
+    contour: ContourReport
+    wall_time: float
+
+
+def simulate_plan(
+    scenario: Scenario,
+    plan: VerifiedPlan,
+    gains: PidGains | None = None,
+    initial_offset: np.ndarray | None = None,
+    substeps: int = 1,
+    mass_scale: float = 1.0,
+    payload_mass: float = 0.0,
+) -> SimulationOutcome:
+    """Track ``plan`` with the paper's PID computed-torque controller (Eq. 3).
+
+    The controller's model is the nominal robot; the plant may differ by ``mass_scale`` (all
+    links) and an unmodelled point ``payload_mass`` (kg) at the flange.
+    """
+    start = time.perf_counter()
+    controller = DynamicsModel(robot=scenario.robot)
+    plant = controller.scaled(mass_scale) if mass_scale != 1.0 else controller
+    if payload_mass > 0:
+        plant = plant.with_payload(Payload.point_mass(payload_mass))
+    options = SimulationOptions(
+        gains=gains or PidGains(),
+        substeps=substeps,
+        initial_offset=(
+            np.array([1e-3, 0.0, 0.0]) if initial_offset is None else initial_offset
+        ),
+        tool_in_flange=scenario.placement.tool_in_flange,
+    )
+    result = simulate(plan.joints, plant, controller, options)
+    contour = contour_report(
+        result, scenario.curve, plan.joints.u, scenario.placement.workpiece_in_base,
+        arc=scenario.arc,
+    )
+    return SimulationOutcome(plan.name, result, contour, time.perf_counter() - start)

@@ -1,0 +1,156 @@
+"""A planning scenario: the curve, the robot, where it is, and the limits, all in SI.
+
+:func:`scenario_from_job` turns a validated :class:`~nurbsplan.jobs.JobSpec` into a
+:class:`Scenario` (loading curve and URDF files); :func:`paper_scenario` is the paper's case
+study with the documented placement. The planners in :mod:`nurbsplan.pipeline` take a scenario.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pinocchio as pin
+from scipy.spatial.transform import Rotation
+
+from nurbsplan.arclength import ArcLength, arc_length
+from nurbsplan.errors import InvalidInputError
+from nurbsplan.examples import builtin_curve
+from nurbsplan.io import load_curve
+from nurbsplan.jobs import JobSpec, paper_job
+from nurbsplan.nurbs import NurbsCurve
+from nurbsplan.robot.model import JointLimits, RobotModel, kr16_2, load_robot
+from nurbsplan.robot.opw import OpwParameters
+from nurbsplan.robot.placement import Placement
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """Everything a plan depends on (SI units).
+
+    Attributes
+    ----------
+    name : str
+    curve : NurbsCurve
+        The tool path in the workpiece frame (m).
+    arc : ArcLength
+        Its arc-length map.
+    robot : RobotModel
+        Kinematics, dynamics source (URDF) and joint limits (``robot.limits``).
+    placement : Placement
+        Workpiece frame in the base, tool frame on the flange, orientation rule.
+    feedrate_max : float
+        Largest feedrate (m/s).
+    acceleration, jerk : float
+        Tangential limits A_m (m/s^2) and J_m (m/s^3).
+    chord_error, normal_acceleration : float or None
+        Optional variable-planner limits (m, m/s^2).
+    period : float
+        Sample period T (s).
+    interpolator : str
+        ``"exact"`` or ``"taylor"``: how the verified trajectories are interpolated.
+    """
+
+    name: str
+    curve: NurbsCurve
+    arc: ArcLength
+    robot: RobotModel
+    placement: Placement
+    feedrate_max: float
+    acceleration: float
+    jerk: float
+    chord_error: float | None
+    normal_acceleration: float | None
+    period: float
+    interpolator: str = "exact"
+
+    @property
+    def limits(self) -> JointLimits:
+        """The robot's joint limits."""
+        return self.robot.limits
+
+    def with_period(self, period: float) -> Scenario:
+        """The same scenario sampled every ``period`` seconds."""
+        return replace(self, period=float(period))
+
+
+def _transform(xyz: np.ndarray, rpy: np.ndarray) -> np.ndarray:
+    """Homogeneous transform from a translation (m) and fixed-axis roll-pitch-yaw (rad)."""
+    out = np.eye(4)
+    out[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix()
+    out[:3, 3] = xyz
+    return out
+
+
+def _curve(job: JobSpec) -> NurbsCurve:
+    spec = job.path
+    if spec.inline is not None:
+        d = spec.inline
+        return NurbsCurve(d["degree"], d["knots"], d["control_points"], d["weights"])
+    if spec.file is not None:
+        return load_curve(spec.file, spec.spline)
+    return builtin_curve(spec.builtin or "star")
+
+
+def _robot(job: JobSpec) -> RobotModel:
+    spec = job.robot
+    overrides = {
+        name: getattr(spec, name)
+        for name in ("lower", "upper", "velocity", "acceleration", "jerk")
+        if getattr(spec, name) is not None
+    }
+    if spec.urdf is not None and spec.opw is not None:
+        if not spec.urdf.is_file():
+            raise InvalidInputError(f"{job.source}: robot.urdf: no such file {spec.urdf}")
+        # Position and velocity limits default to the URDF's own <limit> tags; acceleration
+        # and jerk are not in a URDF, so the job must give them (checked in nurbsplan.jobs).
+        model = pin.buildModelFromUrdf(str(spec.urdf))
+        limits = {
+            "lower": model.lowerPositionLimit[:6],
+            "upper": model.upperPositionLimit[:6],
+            "velocity": model.velocityLimit[:6],
+        } | overrides
+        return load_robot(
+            spec.urdf, OpwParameters(**spec.opw), limits, tool_frame=spec.tool_frame
+        )
+    robot = kr16_2()
+    if overrides:
+        robot = replace(robot, limits=replace(robot.limits, **overrides))
+    return robot
+
+
+def scenario_from_job(job: JobSpec) -> Scenario:
+    """Build the scenario of a job (loads curve and URDF files; validates the robot).
+
+    Raises
+    ------
+    InvalidInputError
+        A curve or URDF file that cannot be read, OPW parameters that do not describe the URDF.
+    """
+    curve = _curve(job)
+    p = job.placement
+    placement = Placement(
+        workpiece_in_base=_transform(p.origin, p.rpy),
+        tool_in_flange=_transform(p.tool_xyz, p.tool_rpy),
+        orientation=p.orientation,
+    )
+    lim = job.limits
+    return Scenario(
+        name=job.name,
+        curve=curve,
+        arc=arc_length(curve),
+        robot=_robot(job),
+        placement=placement,
+        feedrate_max=lim.feedrate_max,
+        acceleration=lim.acceleration,
+        jerk=lim.jerk,
+        chord_error=lim.chord_error,
+        normal_acceleration=lim.normal_acceleration,
+        period=job.planner.sample_time,
+        interpolator=job.planner.interpolator,
+    )
+
+
+def paper_scenario() -> Scenario:
+    """The paper's case study: the star on the KR 16-2 at the documented placement."""
+    return scenario_from_job(paper_job())
