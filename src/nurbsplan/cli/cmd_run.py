@@ -1,0 +1,29 @@
+"""``nurbsplan run JOB.toml``: plan, verify and simulate a user's job."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from nurbsplan.cli.common import add_output_arguments, print_result, progress_printer
+from nurbsplan.jobs import load_job
+
+NAME = "run"
+HELP = "plan, verify and simulate the job in JOB.toml (see examples/job.toml)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("job", metavar="JOB.toml", help="the job file (TOML, or JSON)")
+    add_output_arguments(parser, "nurbsplan-out")
+
+
+def run(args: argparse.Namespace) -> int:
+    from nurbsplan.runner import compute, write_outputs
+
+    job = load_job(args.job)
+    progress = progress_printer(args)
+    result = compute(job, progress)
+    out = args.output if args.output != "nurbsplan-out" else str(Path("nurbsplan-out"))
+    data, paths = write_outputs(result, out)
+    print_result(args, data, paths)
+    return 0

@@ -1,0 +1,52 @@
+"""Shared pieces of the planning sub-commands: output options, progress, the result table."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+
+def add_output_arguments(parser: argparse.ArgumentParser, default_dir: str) -> None:
+    """``-o/--output``, ``--json``, ``-q/--quiet`` and ``-v/--verbose``."""
+    parser.add_argument("-o", "--output", default=default_dir, metavar="DIR",
+                        help=f"output folder (default: {default_dir}); existing files of the "
+                        "same name are replaced, others are kept")
+    parser.add_argument("--json", action="store_true",
+                        help="print summary.json on stdout instead of the table")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    parser.add_argument("-v", "--verbose", action="store_true", help="more detail on stderr")
+
+
+def progress_printer(args: argparse.Namespace) -> Any:
+    """A callable printing progress lines on stderr (silent with ``-q``)."""
+    console = Console(stderr=True, highlight=False)
+    if args.quiet:
+        return lambda _: None
+    return lambda text: console.print(f"[dim]nurbsplan:[/dim] {text}")
+
+
+def print_result(args: argparse.Namespace, data: dict[str, Any], paths: tuple[Any, ...]) -> None:
+    """The summary as a table (or JSON with ``--json``) on stdout."""
+    if args.json:
+        json.dump(data, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return
+    from nurbsplan.report_content import comparison_rows
+
+    table = Table(title=f"nurbsplan: {data['job']['name']}")
+    for column in ("quantity", "paper", "ours", "note"):
+        table.add_column(column)
+    for row in comparison_rows(data):
+        table.add_row(*(f"{v:.6g}" if isinstance(v, float) else str(v) for v in row))
+    console = Console(highlight=False)
+    console.print(table)
+    if args.verbose:
+        for path in paths:
+            console.print(f"  wrote {path}")
+    if paths:
+        console.print(f"outputs in {paths[0].parent}/ (report.html, summary.json, CSV, figures)")

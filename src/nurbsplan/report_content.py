@@ -1,0 +1,99 @@
+"""What the HTML report of a run says (edge module): set-up, paper vs ours, checks, figures."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from nurbsplan import __version__
+from nurbsplan.report import html_table, render_report
+
+
+def comparison_rows(data: dict[str, Any]) -> list[list[Any]]:
+    """Rows ``[quantity, paper, ours, note]`` shared by the report and the terminal table."""
+    paper = data["paper"]
+    rows: list[list[Any]] = [["path length (mm)", "-", data["path"]["length_mm"], ""]]
+    c = data.get("constant")
+    if c is not None:
+        if "feedrate_mm_s" in c:
+            rows.append(["constant feedrate F* (mm/s)", paper["feedrate_mm_s"],
+                         c["feedrate_mm_s"], f"binding: A{c['binding']['joint']} "
+                         f"{c['binding']['quantity']} at s = {c['binding']['s_mm']:.1f} mm"])
+            rows.append(["machining time, constant F* (s)", "-", c["machining_time_s"], ""])
+        else:
+            rows.append(["constant feedrate F* (mm/s)", paper["feedrate_mm_s"], "infeasible",
+                         c["message"]])
+    ja = data.get("joint_aware")
+    if ja is not None and "machining_time_s" in ja:
+        rows.append(["machining time, (F, A_m, J_m) search (s)", "-", ja["machining_time_s"],
+                     f"F = {ja['feedrate_mm_s']:.3f} mm/s, A_m = {ja['acceleration_mm_s2']:.1f} "
+                     f"mm/s^2, J_m = {ja['jerk_mm_s3']:.0f} mm/s^3"])
+    v = data.get("variable")
+    if v is not None:
+        if "machining_time_s" in v:
+            note = (f"{v['time_ratio_to_constant']:.3f} x constant"
+                    if "time_ratio_to_constant" in v else "")
+            rows.append(["machining time, variable feedrate (s)", "-", v["machining_time_s"],
+                         note])
+        else:
+            rows.append(["machining time, variable feedrate (s)", "-", "infeasible",
+                         v["message"]])
+    lb = data.get("lower_bound")
+    if lb is not None and lb.get("machining_time_s") is not None:
+        rows.append(["jerk-free lower bound, toppra (s)", "-", lb["machining_time_s"],
+                     "ignores jerk limits"])
+    for name, sim in data.get("simulation", {}).items():
+        rows.append([f"max contour error, {name} plan (um)", paper["max_contour_error_um"],
+                     sim["max_contour_error_um"],
+                     f"after the transient: {sim['max_contour_error_after_transient_um']:.3g} um"])
+    return rows
+
+
+def _ratio_table(entry: dict[str, Any]) -> str:
+    rows = [[q] + [float(r) if r is not None else "-" for r in values]
+            for q, values in entry["max_ratio"].items()]
+    return html_table(["largest |value| / limit"] + [f"A{i}" for i in range(1, 7)], rows)
+
+
+def report_html(result: Any, data: dict[str, Any], figures: dict[str, tuple[bytes, str]]) -> str:
+    """The report of a run (``result``: a :class:`~nurbsplan.runner.RunResult`)."""
+    sc = result.scenario
+    lim = sc.limits
+    setup = html_table(
+        ["item", "value"],
+        [
+            ["job", f"{data['job']['name']} ({data['job']['source']})"],
+            ["path", f"degree {sc.curve.degree}, {len(sc.curve.control_points)} control "
+                     f"points, {sc.arc.length * 1e3:.4f} mm"],
+            ["robot", sc.robot.name],
+            ["workpiece origin in base (mm)",
+             ", ".join(f"{x:.1f}" for x in sc.placement.workpiece_in_base[:3, 3] * 1e3)],
+            ["tool orientation", sc.placement.orientation],
+            ["F_max, A_m, J_m", f"{sc.feedrate_max * 1e3:g} mm/s, {sc.acceleration * 1e3:g} "
+                                f"mm/s^2, {sc.jerk * 1e3:g} mm/s^3"],
+            ["joint velocity limits (deg/s)", ", ".join(f"{x:g}" for x in
+                                                         np.degrees(lim.velocity).round(3))],
+            ["joint acceleration limits (deg/s^2)",
+             ", ".join(f"{x:g}" for x in np.degrees(lim.acceleration).round(3))],
+            ["joint jerk limits (deg/s^3)", ", ".join(f"{x:g}" for x in
+                                                       np.degrees(lim.jerk).round(3))],
+            ["sample period", f"{sc.period * 1e3:g} ms ({sc.interpolator} interpolation)"],
+        ],
+    )
+    sections = [
+        ("Set-up", setup),
+        ("Results: the paper and ours",
+         html_table(["quantity", "paper", "ours", "note"], comparison_rows(data))),
+    ]
+    for name in ("constant", "joint_aware", "variable"):
+        entry = data.get(name)
+        if entry is not None and "max_ratio" in entry:
+            verdict = "every limit holds at every sample" if entry["feasible"] else "FAILS"
+            sections.append((f"Limit check, {name} plan ({entry['samples']} samples: {verdict})",
+                             _ratio_table(entry)))
+    return render_report(
+        f"nurbsplan report: {data['job']['name']}", sections, figures,
+        footer=f"nurbsplan {__version__}. Ratios are the worst of the analytic derivatives and "
+        "the finite differences of the sampled joint positions.",
+    )

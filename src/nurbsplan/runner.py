@@ -1,0 +1,362 @@
+"""Running a whole job: plan, verify, simulate, and write every output (edge module).
+
+:func:`run_job` is what ``nurbsplan paper`` and ``nurbsplan run`` do. It computes everything
+first, then writes the outputs through an :class:`~nurbsplan.io.outputs.OutputFolder`, so a
+failure or an interruption leaves nothing behind in the output folder.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from nurbsplan import __version__  # noqa: E402
+from nurbsplan.io.outputs import OutputFolder  # noqa: E402
+from nurbsplan.io.trajectory_csv import format_columns  # noqa: E402
+from nurbsplan.jobs import JobSpec  # noqa: E402
+from nurbsplan.limits import QUANTITIES  # noqa: E402
+from nurbsplan.pipeline import (  # noqa: E402
+    ConstantOutcome,
+    SimulationOutcome,
+    VariableOutcome,
+    VerifiedPlan,
+    joint_path_function,
+    plan_constant,
+    plan_variable_feedrate,
+    simulate_plan,
+    variable_limits,
+)
+from nurbsplan.scenario import Scenario, scenario_from_job  # noqa: E402
+
+#: The paper's reported numbers (the paper, section "NURBS Curve Following by the KUKA KR16").
+PAPER_FEEDRATE_MM_S = 89.035
+PAPER_CONTOUR_ERROR_UM = 67.2
+
+SUMMARY_SCHEMA = 1
+
+Progress = Callable[[str], None]
+
+
+def _quiet(_: str) -> None:
+    pass
+
+
+@dataclass
+class RunResult:
+    """Everything a run computed (mutable while the run assembles it)."""
+
+    job: JobSpec
+    scenario: Scenario
+    constant: ConstantOutcome | None = None
+    variable: VariableOutcome | None = None
+    lower_bound: Any = None
+    lower_bound_error: str | None = None
+    simulations: dict[str, SimulationOutcome] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
+
+    def plans(self) -> dict[str, VerifiedPlan]:
+        """The verified plans by name, in a stable order."""
+        out: dict[str, VerifiedPlan] = {}
+        if self.constant is not None and self.constant.plan is not None:
+            out["constant"] = self.constant.plan
+        if self.constant is not None and self.constant.joint_aware_plan is not None:
+            out["joint_aware"] = self.constant.joint_aware_plan
+        if self.variable is not None and self.variable.plan is not None:
+            out["variable"] = self.variable.plan
+        return out
+
+
+def _timed(result: RunResult, key: str, progress: Progress, label: str) -> Callable[..., Any]:
+    def wrap(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+        progress(f"{label} ...")
+        start = time.perf_counter()
+        value = fn(*args, **kwargs)
+        result.timings[key] = time.perf_counter() - start
+        progress(f"{label}: {result.timings[key]:.2f} s")
+        return value
+
+    return wrap
+
+
+def compute(job: JobSpec, progress: Progress = _quiet) -> RunResult:
+    """Plan (by the job's mode), verify and simulate; write nothing."""
+    start = time.perf_counter()
+    scenario = scenario_from_job(job)
+    result = RunResult(job, scenario)
+    mode = job.planner.mode
+    if mode in ("constant", "both"):
+        result.constant = _timed(result, "constant", progress, "constant-feedrate pattern search")(
+            plan_constant,
+            scenario,
+            job.planner.feedrate_bounds,
+            joint_aware=job.planner.optimise_path_limits,
+            acceleration_bounds=job.planner.acceleration_bounds,
+            jerk_bounds=job.planner.jerk_bounds,
+        )
+    if mode in ("variable", "both"):
+        result.variable = _timed(result, "variable", progress, "variable-feedrate plan")(
+            plan_variable_feedrate, scenario
+        )
+        result.lower_bound, result.lower_bound_error = _timed(
+            result, "lower_bound", progress, "jerk-free lower bound (toppra)"
+        )(_lower_bound, scenario)
+    sim = job.simulation
+    if sim.enabled:
+        from nurbsplan.dynamics import PidGains
+
+        gains = PidGains(kp=sim.kp, kv=sim.kv, ki=sim.ki)
+        for name, plan in result.plans().items():
+            if name == "joint_aware":
+                continue
+            result.simulations[name] = _timed(
+                result, f"simulation_{name}", progress, f"closed-loop simulation ({name})"
+            )(
+                simulate_plan, scenario, plan, gains, sim.initial_offset, sim.substeps,
+                sim.mass_scale, sim.payload_mass,
+            )
+    result.timings["total"] = time.perf_counter() - start
+    return result
+
+
+def _lower_bound(scenario: Scenario) -> tuple[Any, str | None]:
+    from nurbsplan.errors import NurbsplanError
+    from nurbsplan.variable.lower_bound import toppra_lower_bound
+
+    try:
+        return toppra_lower_bound(
+            joint_path_function(scenario), variable_limits(scenario), period=scenario.period
+        ), None
+    except NurbsplanError as exc:  # toppra absent, or no parameterisation: say so
+        return None, str(exc)
+
+
+# -- summary -------------------------------------------------------------------------------
+
+
+def _num(value: float, digits: int = 12) -> float | None:
+    return None if not math.isfinite(value) else float(f"{value:.{digits}g}")
+
+
+def _ratios(plan: VerifiedPlan) -> dict[str, list[float | None]]:
+    return {q: [_num(r, 9) for r in plan.report.ratio[k]] for k, q in enumerate(QUANTITIES)}
+
+
+def _binding(plan: VerifiedPlan) -> dict[str, Any]:
+    quantity, joint = plan.report.worst
+    k = QUANTITIES.index(quantity)
+    return {
+        "joint": joint + 1,
+        "quantity": quantity,
+        "ratio": _num(plan.report.max_ratio, 9),
+        "s_mm": _num(plan.report.s[k, joint] * 1e3, 9),
+        "t_s": _num(plan.report.t[k, joint], 9),
+    }
+
+
+def _plan_summary(plan: VerifiedPlan) -> dict[str, Any]:
+    return {
+        "feasible": plan.feasible,
+        "machining_time_s": _num(plan.duration),
+        "samples": int(plan.joints.t.size),
+        "binding": _binding(plan),
+        "max_ratio": _ratios(plan),
+        "path_ratio": {k: _num(v, 9) for k, v in plan.path_ratio.items()},
+    }
+
+
+def _simulation_summary(sim: SimulationOutcome) -> dict[str, Any]:
+    c = sim.contour
+    return {
+        "max_contour_error_um": _num(c.max_error * 1e6, 9),
+        "max_contour_error_t_s": _num(c.max_t, 9),
+        "max_contour_error_after_transient_um": _num(c.max_after_transient * 1e6, 9),
+        "max_contour_error_after_transient_t_s": _num(c.max_after_t, 9),
+        "transient_end_s": _num(c.transient_end, 9),
+        "max_tracking_error_um": _num(sim.result.max_cartesian_error * 1e6, 9),
+        "wall_time_s": _num(sim.wall_time, 4),
+    }
+
+
+def summary(result: RunResult) -> dict[str, Any]:
+    """The versioned ``summary.json`` content (schema 1; README, "Outputs")."""
+    sc = result.scenario
+    out: dict[str, Any] = {
+        "schema": SUMMARY_SCHEMA,
+        "nurbsplan_version": __version__,
+        "job": {"name": result.job.name, "source": result.job.source,
+                "mode": result.job.planner.mode},
+        "path": {
+            "length_mm": _num(sc.arc.length * 1e3),
+            "degree": sc.curve.degree,
+            "control_points": int(len(sc.curve.control_points)),
+        },
+        "limits": {
+            "feedrate_max_mm_s": _num(sc.feedrate_max * 1e3),
+            "acceleration_mm_s2": _num(sc.acceleration * 1e3),
+            "jerk_mm_s3": _num(sc.jerk * 1e3),
+            "sample_time_s": sc.period,
+            "interpolator": sc.interpolator,
+        },
+        "paper": {"feedrate_mm_s": PAPER_FEEDRATE_MM_S,
+                  "max_contour_error_um": PAPER_CONTOUR_ERROR_UM},
+    }
+    c = result.constant
+    if c is not None:
+        entry: dict[str, Any] = {"status": str(c.result.status), "message": c.result.message,
+                                 "iterations": c.result.iterations,
+                                 "evaluations": c.result.evaluations,
+                                 "planning_time_s": _num(c.planning_time, 4)}
+        if c.plan is not None:
+            entry |= {"feedrate_mm_s": _num(c.result.feedrate * 1e3)} | _plan_summary(c.plan)
+            entry["ratio_just_above"] = (
+                None if c.result.above is None else _num(c.result.above.binding.ratio, 9)
+            )
+        out["constant"] = entry
+        if c.joint_aware is not None:
+            ja: dict[str, Any] = {"status": str(c.joint_aware.status),
+                                  "message": c.joint_aware.message}
+            if c.joint_aware_plan is not None:
+                ja |= {
+                    "feedrate_mm_s": _num(c.joint_aware.feedrate * 1e3),
+                    "acceleration_mm_s2": _num(c.joint_aware.acceleration * 1e3),
+                    "jerk_mm_s3": _num(c.joint_aware.jerk * 1e3),
+                } | _plan_summary(c.joint_aware_plan)
+            out["joint_aware"] = ja
+    v = result.variable
+    if v is not None:
+        ventry: dict[str, Any] = {"feasible": v.plan is not None, "message": v.result.message,
+                                  "planning_time_s": _num(v.planning_time, 4),
+                                  "iterations": v.result.iterations}
+        if v.plan is not None:
+            ventry |= _plan_summary(v.plan)
+            if c is not None and c.plan is not None:
+                ventry["time_ratio_to_constant"] = _num(v.plan.duration / c.plan.duration, 9)
+        out["variable"] = ventry
+    if result.lower_bound is not None:
+        lb = result.lower_bound
+        out["lower_bound"] = {
+            "machining_time_s": _num(lb.duration),
+            "worst_ratio_at_samples": _num(float(lb.check.max_ratio), 9)
+            if hasattr(lb.check, "max_ratio") else None,
+            "planning_time_s": _num(lb.planning_time, 4),
+        }
+    elif result.lower_bound_error is not None:
+        out["lower_bound"] = {"machining_time_s": None, "message": result.lower_bound_error}
+    out["simulation"] = {name: _simulation_summary(s) for name, s in result.simulations.items()}
+    out["timings_s"] = {k: _num(v, 4) for k, v in result.timings.items()}
+    return out
+
+
+# -- CSV -----------------------------------------------------------------------------------
+
+
+def trajectory_columns(plan: VerifiedPlan) -> dict[str, np.ndarray]:
+    """Named, unit-suffixed columns of a plan's 1 kHz trajectory (mm, deg, s)."""
+    c, j = plan.cartesian, plan.joints
+    columns: dict[str, np.ndarray] = {
+        "t_s": j.t, "s_mm": c.s * 1e3, "u": c.u,
+        "x_mm": c.position[:, 0] * 1e3, "y_mm": c.position[:, 1] * 1e3,
+        "z_mm": c.position[:, 2] * 1e3,
+        "feedrate_mm_s": c.sd * 1e3, "acceleration_mm_s2": c.sdd * 1e3,
+        "jerk_mm_s3": c.sddd * 1e3,
+    }
+    for stem, unit, values in (("q", "deg", j.q), ("qd", "deg_s", j.qd),
+                               ("qdd", "deg_s2", j.qdd), ("qddd", "deg_s3", j.qddd)):
+        for i in range(6):
+            columns[f"{stem}{i + 1}_{unit}"] = np.degrees(values[:, i])
+    return columns
+
+
+def simulation_columns(sim: SimulationOutcome) -> dict[str, np.ndarray]:
+    """Named, unit-suffixed columns of a simulation (mm, deg, N m, um)."""
+    r = sim.result
+    columns: dict[str, np.ndarray] = {"t_s": r.t}
+    for i in range(6):
+        columns[f"q{i + 1}_deg"] = np.degrees(r.q[:, i])
+    for i in range(6):
+        columns[f"q{i + 1}_desired_deg"] = np.degrees(r.q_desired[:, i])
+    for i in range(6):
+        columns[f"tau{i + 1}_Nm"] = r.tau[:, i]
+    for axis, k in (("x", 0), ("y", 1), ("z", 2)):
+        columns[f"tcp_{axis}_mm"] = r.tcp[:, k] * 1e3
+    for axis, k in (("x", 0), ("y", 1), ("z", 2)):
+        columns[f"tcp_desired_{axis}_mm"] = r.tcp_desired[:, k] * 1e3
+    columns["tracking_error_um"] = r.cartesian_error * 1e6
+    columns["contour_error_um"] = sim.contour.error * 1e6
+    return columns
+
+
+# -- figures -------------------------------------------------------------------------------
+
+
+def _save(out: OutputFolder, fig: Any, stem: str) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120)
+    png = buf.getvalue()
+    out.write_bytes(f"{stem}.png", png)
+    svg = io.StringIO()
+    fig.savefig(svg, format="svg")
+    out.write_text(f"{stem}.svg", svg.getvalue())
+    plt.close(fig)
+    return png
+
+
+def figures(result: RunResult, out: OutputFolder) -> dict[str, tuple[bytes, str]]:
+    """Draw and stage every figure; return ``name -> (png, caption)`` for the report."""
+    from nurbsplan.plots_kinematics import (
+        plot_feedrate_profile,
+        plot_joint_acceleration_jerk,
+        plot_joint_velocities,
+    )
+    from nurbsplan.plots_simulation import plot_contour_tracking
+
+    sc = result.scenario
+    made: dict[str, tuple[bytes, str]] = {}
+    for name, plan in result.plans().items():
+        j = plan.joints
+        lim = sc.limits
+        made[f"fig3_{name}"] = (_save(out, plot_joint_acceleration_jerk(
+            j, lim, title=f"{name} plan"), f"fig3_joint_acc_jerk_{name}"),
+            f"Joint accelerations and jerks against their limits ({name} plan; the paper's "
+            "Fig. 3)")
+        made[f"vel_{name}"] = (_save(out, plot_joint_velocities(j, lim, title=f"{name} plan"),
+                                     f"joint_velocity_{name}"),
+                               f"Joint velocities against their limits ({name} plan)")
+        state = plan.law.evaluate(j.t)
+        made[f"feed_{name}"] = (_save(out, plot_feedrate_profile(
+            state, sc.feedrate_max, sc.acceleration, sc.jerk, title=f"{name} plan"),
+            f"feedrate_{name}"),
+            f"Feedrate, tangential acceleration and jerk ({name} plan)")
+    for name, sim in result.simulations.items():
+        made[f"fig2_{name}"] = (_save(out, plot_contour_tracking(
+            sim.result, sim.contour, title=f"{name} plan"), f"fig2_tracking_{name}"),
+            f"Desired and actual TCP paths and contour error ({name} plan; the paper's Fig. 2)")
+    return made
+
+
+def write_outputs(result: RunResult, target: str | Path) -> tuple[dict[str, Any], tuple[Path, ...]]:
+    """Write CSVs, figures, ``summary.json`` and ``report.html`` atomically into ``target``."""
+    from nurbsplan.report_content import report_html
+
+    data = summary(result)
+    with OutputFolder(target) as out:
+        for name, plan in result.plans().items():
+            out.write_text(f"trajectory_{name}.csv", format_columns(trajectory_columns(plan)))
+        for name, sim in result.simulations.items():
+            out.write_text(f"simulation_{name}.csv", format_columns(simulation_columns(sim)))
+        figs = figures(result, out)
+        out.write_json("summary.json", data)
+        out.write_text("report.html", report_html(result, data, figs))
+        paths = out.commit()
+    return data, paths
