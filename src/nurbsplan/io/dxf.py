@@ -157,7 +157,7 @@ def _select(doc: Any, path: Path, spline: int | str | None) -> Any:
             )
             raise InvalidInputError(
                 f"{path}: holds {len(splines)} SPLINE entities ({listing}); choose one by "
-                "index or handle"
+                "index or handle (--spline on the command line)"
             )
         return splines[0]
     if isinstance(spline, bool) or not 0 <= spline < len(splines):

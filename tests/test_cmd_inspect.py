@@ -1,0 +1,110 @@
+"""``nurbsplan inspect`` through ``nurbsplan.cli.main``: text, JSON, DXF selection, errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import ezdxf
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from nurbsplan.arclength import arc_length, curvature_peaks
+from nurbsplan.cli import main
+from nurbsplan.cli.cmd_inspect import parse_spline
+from nurbsplan.examples import circle, star
+from nurbsplan.io.curve_files import write_curve_file
+from nurbsplan.io.dxf import write_dxf
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_text_report_of_the_star(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(capsys, "inspect", "star")
+    assert code == 0 and err == ""
+    length_mm = arc_length(star()).length * 1000
+    assert "degree           3" in out
+    assert "control points   15" in out
+    assert f"length           {length_mm:.6f} mm" in out
+    assert "curvature peaks  11; smallest radius 7.038 mm" in out
+    assert "x [-92.364, 92.364], y [-162.810, 0.000], z [0.000, 0.000] mm" in out
+
+
+def test_json_report_matches_the_library(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "inspect", "star", "--json")
+    assert code == 0
+    data = json.loads(out)
+    curve = star()
+    arc = arc_length(curve)
+    peaks = curvature_peaks(curve, arc)
+    assert data["degree"] == 3 and data["control_points"] == 15 and data["knot_spans"] == 12
+    assert data["length_mm"] == arc.length * 1000
+    assert_allclose([p["s_mm"] for p in data["curvature_peaks"]], peaks.s * 1000, rtol=1e-15)
+    assert_allclose([p["radius_mm"] for p in data["curvature_peaks"]], peaks.radius * 1000,
+                    rtol=1e-15)
+    assert data["min_radius_mm"] == min(p["radius_mm"] for p in data["curvature_peaks"])
+    # Dense-sampling check of the box (the exact box is tested in test_nurbs).
+    dense = curve.evaluate(np.linspace(0, 1, 100_001)) * 1000
+    assert_allclose(data["bounding_box_mm"]["min"], dense.min(axis=0), atol=1e-5)
+    assert_allclose(data["bounding_box_mm"]["max"], dense.max(axis=0), atol=1e-5)
+
+
+def test_curve_file_with_constant_curvature(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    path = write_curve_file(circle(0.05), tmp_path / "circle.json")
+    code, out, _ = run(capsys, "inspect", str(path))
+    assert code == 0
+    assert f"length           {2 * np.pi * 50:.6f} mm" in out
+    assert "curvature peaks  none (constant curvature)" in out
+    code, out, _ = run(capsys, "inspect", str(path), "--json")
+    assert json.loads(out)["curvature_peaks"] == [] and json.loads(out)["min_radius_mm"] is None
+
+
+def test_dxf_with_several_splines_needs_a_choice(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    doc = ezdxf.new()
+    doc.units = 4
+    msp = doc.modelspace()
+    msp.add_open_spline([(0, 0, 0), (10, 5, 0), (20, 0, 0), (30, 5, 0)], degree=3)
+    handle = msp.add_open_spline([(0, 0, 0), (10, 0, 0), (20, 0, 0)], degree=2).dxf.handle
+    path = tmp_path / "two.dxf"
+    doc.saveas(path)
+    code, out, err = run(capsys, "inspect", str(path))
+    assert code == 2 and out == ""
+    assert err.startswith("nurbsplan inspect: error: ") and "holds 2 SPLINE entities" in err
+    assert err.count("\n") == 1
+    code, out, _ = run(capsys, "inspect", str(path), "--spline", "1")
+    assert code == 0 and "degree           2" in out and "length           20.000000 mm" in out
+    code, out, _ = run(capsys, "inspect", str(path), "--spline", f"#{handle}", "--json")
+    assert code == 0 and json.loads(out)["degree"] == 2
+
+
+def test_errors_are_one_line_with_exit_code_2(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    code, _, err = run(capsys, "inspect", str(tmp_path / "missing.toml"))
+    assert code == 2 and "missing.toml: no such file" in err
+    (tmp_path / "bad.dxf").write_text("not a drawing")
+    code, _, err = run(capsys, "inspect", str(tmp_path / "bad.dxf"))
+    assert code == 2 and "not a readable DXF file" in err
+    code, _, err = run(capsys, "inspect", "moon")
+    assert code == 2 and "not a known curve source" in err
+    write_dxf(star(), tmp_path / "star.dxf")
+    code, _, err = run(capsys, "inspect", str(tmp_path / "star.dxf"), "--spline", "4")
+    assert code == 2 and "spline index 4 is out of range" in err
+    code, _, _ = run(capsys, "inspect")  # argparse: missing argument
+    assert code == 2
+
+
+def test_parse_spline() -> None:
+    assert parse_spline(None) is None
+    assert parse_spline("3") == 3
+    assert parse_spline("2F") == "2F"
+    assert parse_spline("#30") == "30"
