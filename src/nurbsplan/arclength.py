@@ -35,8 +35,9 @@ ARC_LENGTH_RTOL = 1e-12
 #: Accuracy of ``u_of_s`` in arc length: ``|s(u(s)) - s| <= U_OF_S_ATOL_M`` (1e-9 mm).
 U_OF_S_ATOL_M = 1e-12
 
-#: Gauss-Legendre nodes per piece (exact for polynomials of degree 31).
-GAUSS_NODES = 16
+#: Gauss-Legendre nodes per piece (exact for polynomials of degree 15). More pieces of a
+#: lower-order rule make s(u) and u(s) cheaper than fewer pieces of a higher one.
+GAUSS_NODES = 8
 
 #: Bisection levels allowed per knot span (2**-40 of a span is below double resolution).
 MAX_LEVELS = 40
