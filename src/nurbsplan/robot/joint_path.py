@@ -383,12 +383,12 @@ def joint_trajectory_from_samples(
         )
     step = np.diff(tt)
     period = float(step.mean())
-    off = np.flatnonzero(np.abs(step - period) > GRID_RTOL * max(period, 1e-300))
+    off = np.flatnonzero(np.abs(step - step[0]) > GRID_RTOL * abs(step[0]))
     if not period > 0 or off.size:
         k = int(off[0]) if off.size else 0
         raise InvalidInputError(
-            f"t[{k + 1}] - t[{k}] = {step[k]!r} s; expected a uniform grid with step "
-            f"{period!r} s (within {GRID_RTOL:g})"
+            f"t[{k + 1}] - t[{k}] = {float(step[k])!r} s; expected a uniform grid with step "
+            f"t[1] - t[0] = {float(step[0])!r} s > 0 (within {GRID_RTOL:g})"
         )
     qd, qdd, qddd = finite_difference_derivatives(qq, period, start_at_rest)
     nan = np.full(len(tt), np.nan)
