@@ -13,9 +13,11 @@ from scipy.spatial.transform import Rotation
 from nurbsplan.arclength import arc_length
 from nurbsplan.errors import InvalidInputError, JointLimitError, SingularityError, UnreachableError
 from nurbsplan.examples import circle, star
+from nurbsplan.profile import plan_scurve
 from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.joint_path import (
     JointPath,
+    JointTrajectory,
     curve_derivatives_s,
     finite_difference_derivatives,
     joint_path,
@@ -288,3 +290,54 @@ def test_bad_path_inputs_raise() -> None:
     with pytest.raises(InvalidInputError, match="seed"):
         IkOptions(seed=(0.0, 1.0))
     assert isinstance(joint_path_from_points(ROBOT, paper_placement(), s, *points), JointPath)
+
+
+def _star_trajectory() -> tuple[JointTrajectory, np.ndarray]:
+    """The paper scenario: star at the paper placement, S-curve F = 89.035 mm/s,
+    A_m = 500 mm/s^2, J_m = 20000 mm/s^3, 1 kHz. Returns the trajectory and switch times."""
+    curve = star()
+    arc = arc_length(curve)
+    profile = plan_scurve(arc.length, 0.089035, 0.5, 20.0)
+    period = 1e-3
+    t = np.arange(int(np.ceil(profile.duration / period - 1e-9)) + 1) * period
+    state = profile.evaluate(t)
+    path = joint_path(curve, ROBOT, paper_placement(), state.s, arc=arc)
+    traj = trajectory_from_path(path, t, arc.u_of_s(state.s), state.v, state.a, state.j, period)
+    return traj, np.asarray(profile.t)
+
+
+def test_star_trajectory_analytic_and_finite_differences_agree() -> None:
+    """Away from the S-curve's phase switches (where the jerk jumps) the bound of the smooth
+    test holds: m T^2/24 + T^2/8 (odd m) times |q^(m+2)|, estimated from differences of the
+    analytic derivatives inside the phases, safety factor 3, plus 2^m eps |q| / T^m.
+    Across a switch, the jerk difference is an average of the jerk over its stencil, so it
+    lies within the analytic extremes of the stencil's samples widened by T max|q''''|."""
+    traj, switches = _star_trajectory()
+    period, t, n = traj.period, traj.t, len(traj.t)
+    fd = finite_difference_derivatives(traj.q, period)
+    analytic = (traj.qd, traj.qdd, traj.qddd)
+    # Samples whose window [t_k - 4T, t_k + T] holds a switch are "near" a switch.
+    near = np.zeros(n, dtype=bool)
+    for ts in switches:
+        near |= (t >= ts - period) & (t <= ts + 4 * period)
+    smooth = ~near
+    d4 = np.diff(traj.qddd, axis=0) / period
+    d4_ok = smooth[1:] & smooth[:-1]
+    d5 = np.diff(d4, axis=0) / period
+    d5_ok = d4_ok[1:] & d4_ok[:-1]
+    higher = {1: np.max(np.abs(traj.qddd)), 2: np.max(np.abs(d4[d4_ok])),
+              3: np.max(np.abs(d5[d5_ok]))}  # fmt: skip
+    eps = np.finfo(float).eps
+    for m in (1, 2, 3):
+        ref = analytic[m - 1]
+        a, b = (m + 1) // 2, m // 2
+        centre = 0.5 * (ref[m - a : n - a] + ref[m - b : n - b])
+        diff = np.abs(fd[m - 1][m:] - centre)[smooth[m:]]
+        weight = m / 24 + (0.0 if m == 2 else 1 / 8)
+        bound = 3 * weight * period**2 * higher[m] + 2**m * eps * np.max(np.abs(traj.q)) / period**m
+        assert np.max(diff) <= bound, (m, np.max(diff), bound)
+    window = np.stack([traj.qddd[3 - i : n - i] for i in range(4)])  # samples k-3..k
+    slack = period * higher[2] + 8 * eps * np.max(np.abs(traj.q)) / period**3
+    got = fd[2][3:]
+    assert np.all(got >= window.min(axis=0) - slack)
+    assert np.all(got <= window.max(axis=0) + slack)
