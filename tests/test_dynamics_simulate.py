@@ -156,6 +156,20 @@ def test_pd_static_error_under_an_unmodelled_payload() -> None:
     assert np.abs(pid.joint_error[-1]).max() < 1e-2 * np.abs(expected).max()
 
 
+def test_holding_integral_starts_a_mismatched_plant_in_equilibrium() -> None:
+    # "hold": k_i M_c z_0 = g_p - g_c, so tau_0 = g_p(q_0) and a plant at rest stays at rest.
+    plant = DynamicsModel().scaled(1.2).with_payload(Payload.point_mass(10.0, (0, 0, 0.1)))
+    hold = motion(0.5, 1e-3, dq=np.zeros(6))
+    held = simulate(hold, plant, DynamicsModel(), NO_OFFSET)
+    assert_allclose(held.q, hold.q, rtol=0, atol=1e-12)
+    assert_allclose(held.tau[0], gravity_torque(dynamics(plant), Q_PAPER), rtol=1e-12, atol=1e-10)
+    zero = SimulationOptions(initial_offset=(0, 0, 0), initial_integral="zero")
+    sagging = simulate(hold, plant, DynamicsModel(), zero)
+    assert sagging.max_cartesian_error > 1e-3  # > 1 mm: the arm sags before z catches up
+    with pytest.raises(InvalidInputError, match="initial_integral"):
+        SimulationOptions(initial_integral="warm")
+
+
 def test_model_mismatch_degrades_tracking() -> None:
     moving = motion(1.5, 1e-3)
     perfect = simulate(moving, options=NO_OFFSET).max_cartesian_error

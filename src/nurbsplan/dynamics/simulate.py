@@ -15,7 +15,8 @@ measured error).
 Start. The plant starts at rest-or-desired velocity ``qd_d(0)`` at the joint position whose TCP is
 the desired start TCP moved by ``initial_offset`` (base frame), same orientation
 (:func:`~nurbsplan.dynamics.kinematics.offset_start`). Default offset: 1 mm along base +X (the
-paper offsets its start but gives no value).
+paper offsets its start but gives no value). The integral starts "holding" by default: as if the
+controller had held the plant at rest at that pose before ``t_0`` (``SimulationOptions``).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import pinocchio as pin
 from nurbsplan.dynamics.controller import PidGains
 from nurbsplan.dynamics.kinematics import check_tool, offset_start, tcp_poses
 from nurbsplan.dynamics.model import N_JOINTS, DynamicsModel
-from nurbsplan.dynamics.rigid_body import Dynamics, dynamics, mass_matrix
+from nurbsplan.dynamics.rigid_body import Dynamics, dynamics, gravity_torque, mass_matrix
 from nurbsplan.errors import InvalidInputError, NurbsplanError
 
 DEFAULT_INITIAL_OFFSET = (1e-3, 0.0, 0.0)
@@ -37,6 +38,9 @@ DEFAULT_INITIAL_OFFSET = (1e-3, 0.0, 0.0)
 
 GRID_RTOL = 1e-9
 """Relative tolerance on ``t_k = t_0 + k T`` for the desired trajectory's sample grid."""
+
+INITIAL_INTEGRALS = ("hold", "zero")
+"""Accepted values of ``SimulationOptions.initial_integral``."""
 
 RK4_STABILITY = 2.78
 """Real-axis stability limit of classical RK4 (h * lambda <= 2.785); checked for friction."""
@@ -78,6 +82,12 @@ class SimulationOptions:
     torque_limits : array_like, shape (6,), optional
         Symmetric actuator limits (N m, > 0); the commanded torque is clipped to them and the
         clipped samples are reported. Default none.
+    initial_integral : {"hold", "zero"}
+        Start value of the integral ``z``. ``"hold"`` (default): the controller has been
+        holding the plant at rest at its start pose long enough for the integral to absorb
+        the static model error, ``k_i M_c(q_0) z_0 = g_p(q_0) - g_c(q_0)`` (zero for a perfect
+        model; falls back to zero when ``k_i = 0``). ``"zero"``: Eq. 3 literally switched on at
+        ``t_0``, so a gravity mismatch first makes the arm sag.
     """
 
     gains: PidGains = field(default_factory=PidGains)
@@ -85,8 +95,14 @@ class SimulationOptions:
     initial_offset: np.ndarray = field(default_factory=lambda: np.array(DEFAULT_INITIAL_OFFSET))
     tool_in_flange: np.ndarray = field(default_factory=lambda: np.eye(4))
     torque_limits: np.ndarray | None = None
+    initial_integral: str = "hold"
 
     def __post_init__(self) -> None:
+        if self.initial_integral not in INITIAL_INTEGRALS:
+            raise InvalidInputError(
+                f"initial_integral is {self.initial_integral!r}; expected one of "
+                f"{', '.join(INITIAL_INTEGRALS)}"
+            )
         if not isinstance(self.gains, PidGains):
             raise InvalidInputError(f"gains must be PidGains; got {type(self.gains)}")
         if isinstance(self.substeps, bool) or not isinstance(self.substeps, int | np.integer):
@@ -273,10 +289,14 @@ def simulate(
     h = period / options.substeps
     _check_friction_stiffness(plant_dyn, q0, h, options.substeps)
 
+    z0 = np.zeros(N_JOINTS)
+    if options.initial_integral == "hold" and options.gains.ki > 0 and ctrl_dyn is not plant_dyn:
+        mismatch = gravity_torque(plant_dyn, q0) - gravity_torque(ctrl_dyn, q0)
+        z0 = np.linalg.solve(mass_matrix(ctrl_dyn, q0), mismatch) / options.gains.ki
     q_hist = np.empty((n, N_JOINTS))
     v_hist = np.empty((n, N_JOINTS))
     tau_hist = np.empty((n, N_JOINTS))
-    _run_loop(plant_dyn, ctrl_dyn, options, period, q0, qd_d[0].copy(),
+    _run_loop(plant_dyn, ctrl_dyn, options, period, q0, qd_d[0].copy(), z0,
               q_d, qd_d, qdd_d, q_hist, v_hist, tau_hist)
     if not (np.all(np.isfinite(q_hist)) and np.all(np.isfinite(v_hist))):
         bad = int(np.argwhere(~np.isfinite(q_hist) | ~np.isfinite(v_hist))[0, 0])
@@ -304,7 +324,8 @@ def simulate(
 
 def _run_loop(
     plant: Dynamics, ctrl: Dynamics, options: SimulationOptions, period: float,
-    q: np.ndarray, v: np.ndarray, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray,
+    q: np.ndarray, v: np.ndarray, z: np.ndarray,
+    q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray,
     q_hist: np.ndarray, v_hist: np.ndarray, tau_hist: np.ndarray,
 ) -> None:
     """The sample loop (inherently sequential). Written for low per-step Python overhead."""
@@ -317,7 +338,7 @@ def _run_loop(
     h = period / options.substeps
     hh, h6 = 0.5 * h, h / 6.0
     half_t = 0.5 * period
-    z = np.zeros(N_JOINTS)
+    z = z.copy()
     e_prev = q_d[0] - q
     n = q_d.shape[0]
     for k in range(n):
