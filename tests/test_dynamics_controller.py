@@ -71,3 +71,12 @@ def test_bad_gains(kwargs: dict, message: str) -> None:
 
 def test_pd_gains_have_two_poles() -> None:
     assert PidGains(kp=100.0, kv=20.0, ki=0.0).poles().shape == (2,)
+
+
+def test_stability_threshold_is_routh() -> None:
+    gains = PidGains()
+    alpha = gains.stability_threshold()
+    assert alpha == pytest.approx(0.25)
+    for ratio, stable in ((1.01 * alpha, True), (0.99 * alpha, False)):
+        poles = np.roots([1.0, ratio * gains.kv, ratio * gains.kp, ratio * gains.ki])
+        assert (poles.real.max() < 0) == stable

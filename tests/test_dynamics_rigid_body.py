@@ -154,3 +154,14 @@ def test_bad_inputs_name_the_field() -> None:
         forward_dynamics(dyn, np.zeros((2, 6)), np.zeros((2, 6)), [[0] * 6, [np.nan] * 6])
     with pytest.raises(InvalidInputError, match="DynamicsModel"):
         dynamics("kr16")  # type: ignore[arg-type]
+
+
+def test_inertia_ratios_of_a_uniformly_scaled_plant() -> None:
+    from nurbsplan.dynamics import inertia_ratios
+
+    q, _, _ = random_states(4)
+    ratios = inertia_ratios(dynamics(), dynamics(DynamicsModel().scaled(1.25)), q)
+    assert_allclose(ratios, 0.8, rtol=1e-10)
+    # A payload only adds inertia: every ratio <= 1, and some < 1.
+    loaded = inertia_ratios(dynamics(), dynamics(DynamicsModel(payload=Payload.point_mass(5.0))), q)
+    assert np.all(loaded <= 1 + 1e-12) and loaded.min() < 0.9

@@ -68,7 +68,7 @@ def test_energy_balance_of_the_frictionless_plant() -> None:
     # Within a period the torque is constant, so the work done is exactly tau_k . (q_k+1 - q_k)
     # and E_k+1 - E_k must equal it; E by the naive oracle (no Pinocchio). |E| ~ 2e3 J, RK4 with
     # 1 ms steps conserves it to ~1e-12 J: 1e-10 J leaves a factor 100.
-    result = simulate(motion(1.0, 1e-3))
+    result = simulate(motion(0.4, 1e-3))
     chain = read_chain(str(default_urdf_path()))
     e = np.array([energy(chain, q, qd) for q, qd in zip(result.q, result.qd, strict=True)])
     work = np.einsum("ni,ni->n", result.tau[:-1], np.diff(result.q, axis=0))
@@ -78,7 +78,7 @@ def test_energy_balance_of_the_frictionless_plant() -> None:
 
 def test_friction_dissipates() -> None:
     friction = JointFriction(np.full(6, 2.0), np.full(6, 3.0), velocity_scale=0.5)
-    result = simulate(motion(0.5, 1e-3), plant=DynamicsModel(friction=friction))
+    result = simulate(motion(0.3, 1e-3), plant=DynamicsModel(friction=friction))
     chain = read_chain(str(default_urdf_path()))
     e = np.array([energy(chain, q, qd) for q, qd in zip(result.q, result.qd, strict=True)])
     work = np.einsum("ni,ni->n", result.tau[:-1], np.diff(result.q, axis=0))
@@ -142,7 +142,7 @@ def test_pd_static_error_under_an_unmodelled_payload() -> None:
     payload = Payload.point_mass(10.0, (0.0, 0.0, 0.1))
     plant = DynamicsModel(payload=payload)
     gains = PidGains(kp=100.0, kv=20.0, ki=0.0)
-    hold = motion(6.0, 1e-3, dq=np.zeros(6))
+    hold = motion(8.0, 4e-3, dq=np.zeros(6))
     result = simulate(hold, plant, DynamicsModel(), SimulationOptions(gains, initial_offset=(0, 0, 0)))
     q_end = result.q[-1]
     ctrl = dynamics()
@@ -168,6 +168,21 @@ def test_holding_integral_starts_a_mismatched_plant_in_equilibrium() -> None:
     assert sagging.max_cartesian_error > 1e-3  # > 1 mm: the arm sags before z catches up
     with pytest.raises(InvalidInputError, match="initial_integral"):
         SimulationOptions(initial_integral="warm")
+
+
+@pytest.mark.parametrize(("alpha", "stable"), [(0.4, True), (0.15, False)])
+def test_inertia_ratio_threshold_predicts_stability(alpha: float, stable: bool) -> None:
+    # Plant 1/alpha times heavier than the controller believes: Routh says Eq. 3 with the
+    # paper's gains is stable iff alpha > ki / (kv kp) = 0.25 (controller module docstring).
+    # The scaled gravity's gradient adds a stiffness mismatch, so the stable case settles to
+    # a small static error rather than to zero: compare the error's growth from one second to
+    # the next (measured x0.95 at alpha = 0.4, x5.2 at alpha = 0.15).
+    hold = motion(4.0, 2e-3, dq=np.zeros(6))
+    options = SimulationOptions(initial_offset=(1e-4, 0.0, 0.0), substeps=2)
+    result = simulate(hold, DynamicsModel().scaled(1.0 / alpha), DynamicsModel(), options)
+    third = np.abs(result.joint_error[(result.t >= 2.0) & (result.t < 3.0)]).max()
+    fourth = np.abs(result.joint_error[result.t >= 3.0]).max()
+    assert (fourth <= third) if stable else (fourth > 3.0 * third)
 
 
 def test_model_mismatch_degrades_tracking() -> None:

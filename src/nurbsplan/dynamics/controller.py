@@ -10,6 +10,12 @@ whose characteristic polynomial ``s^3 + k_v s^2 + k_p s + k_i`` is Hurwitz iff
 ``k_v k_p > k_i`` (Routh). The paper's gains (k_p = 100 1/s^2, k_v = 20 1/s, k_i = 500 1/s^3)
 give one fast real pole near -15.6 1/s and a slow pair near -2.2 +/- 5.2j 1/s: an initial offset
 decays with a time constant of about 0.45 s.
+
+Inertia mismatch. If the controller's ``M_c`` differs from the plant's ``M_p``, the homogeneous
+error dynamics are ``M_p e'' + M_c (k_v e' + k_p e + k_i int e) = 0``; along each generalised
+eigenvector (``M_c v = alpha M_p v``) the polynomial is ``s^3 + alpha k_v s^2 + alpha k_p s +
+alpha k_i``, Hurwitz iff ``alpha > k_i / (k_v k_p)`` (:meth:`PidGains.stability_threshold`; 0.25
+for the paper's gains): the controller may underestimate the plant's inertia by at most 4x.
 """
 
 from __future__ import annotations
@@ -62,6 +68,14 @@ class PidGains:
                 f"gains kp={self.kp}, kv={self.kv}, ki={self.ki} give unstable error dynamics; "
                 "expected kv * kp > ki (Routh-Hurwitz)"
             )
+
+    def stability_threshold(self) -> float:
+        """Smallest controller/plant inertia ratio ``alpha`` that keeps Eq. 3 stable, ki/(kv kp).
+
+        See the module docstring; evaluate the ratios with
+        :func:`~nurbsplan.dynamics.rigid_body.inertia_ratios`.
+        """
+        return self.ki / (self.kv * self.kp)
 
     def poles(self) -> np.ndarray:
         """Roots (1/s) of ``s^3 + kv s^2 + kp s + ki`` (or ``s^2 + kv s + kp`` if ki = 0)."""

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import eigh
 
 from nurbsplan.dynamics.model import N_JOINTS, DynamicsModel, build_pinocchio_model
 from nurbsplan.errors import InvalidInputError
@@ -186,4 +187,27 @@ def potential_energy(dyn: Dynamics, q: object) -> np.ndarray:
     out = np.empty(qs.shape[0])
     for k in range(qs.shape[0]):
         out[k] = pin.computePotentialEnergy(dyn.model, dyn.data, qs[k])
+    return out[0] if single else out
+
+
+def inertia_ratios(controller: Dynamics, plant: Dynamics, q: object) -> np.ndarray:
+    """Generalised eigenvalues ``alpha`` of ``M_c(q) v = alpha M_p(q) v``, ascending.
+
+    ``alpha < 1`` along a direction where the controller underestimates the plant's inertia;
+    Eq. 3 stays stable while every ``alpha`` exceeds
+    :meth:`~nurbsplan.dynamics.controller.PidGains.stability_threshold`.
+
+    Parameters
+    ----------
+    q : array_like, shape (6,) or (n, 6)
+        Joint positions (rad).
+
+    Returns
+    -------
+    ndarray, shape (6,) or (n, 6)
+    """
+    (qs,), single = _matching(("q",), (q,))
+    m_c = mass_matrix(controller, qs)
+    m_p = mass_matrix(plant, qs)
+    out = np.array([eigh(a, b, eigvals_only=True) for a, b in zip(m_c, m_p, strict=True)])
     return out[0] if single else out
