@@ -24,7 +24,7 @@ LIMITS = kr16_2_limits()
 def _linear_path(slopes: np.ndarray, offsets: np.ndarray, length: float) -> FeedrateProblem:
     """Joint path q(s) = offsets + slopes s: q' = slopes, q'' = q''' = 0."""
 
-    def source(s: np.ndarray) -> PathDerivatives:
+    def source(s: np.ndarray, side: np.ndarray) -> PathDerivatives:
         s = np.asarray(s)[:, None]
         zero = np.zeros((s.shape[0], 6))
         return offsets + slopes * s, np.broadcast_to(slopes, zero.shape).copy(), zero, zero

@@ -8,12 +8,12 @@ import pytest
 from numpy.testing import assert_allclose
 
 from nurbsplan import InvalidInputError
-from nurbsplan.optimize.path_table import TABLE_RTOL, PathDerivatives, tabulate_path
+from nurbsplan.optimize.path_table import PathDerivatives, tabulate_path
 
 K = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
 
 
-def _sines(s: np.ndarray) -> PathDerivatives:
+def _sines(s: np.ndarray, side: np.ndarray | None = None) -> PathDerivatives:
     x = np.asarray(s)[:, None] * K
     return np.sin(x), K * np.cos(x), -(K**2) * np.sin(x), -(K**3) * np.cos(x)
 
@@ -22,7 +22,7 @@ def _poly(coeffs: np.ndarray):  # noqa: ANN202
     """q_d(s) = sum_j coeffs[j, d] s^j and its three derivatives, by numpy.polynomial."""
     from numpy.polynomial import polynomial as P
 
-    def source(s: np.ndarray) -> PathDerivatives:
+    def source(s: np.ndarray, side: np.ndarray | None = None) -> PathDerivatives:
         out = []
         for k in range(4):
             ck = P.polyder(coeffs, k, axis=0) if k else coeffs
@@ -45,16 +45,16 @@ def test_degree_six_polynomial_is_reproduced_to_round_off() -> None:
 
 
 def test_analytic_sines_within_the_declared_tolerance() -> None:
-    table = tabulate_path(_sines, 1.0, nodes=5)
+    table = tabulate_path(_sines, 1.0, nodes=5, rtol=1e-9)
     assert table.s_nodes.size > 5  # it refined
-    assert np.all(table.midpoint_error <= TABLE_RTOL)
+    assert np.all(table.midpoint_error <= 1e-9)
     s = np.random.default_rng(5).uniform(0.0, 1.0, 2000)
     s[:2] = [0.0, 1.0]  # both ends
     got, want = table.evaluate(s), _sines(s)
     for k in range(4):
         scale = np.max(np.abs(want[k]))
         # midpoints are the worst places of a two-point Hermite; allow 2x for other points
-        assert np.max(np.abs(got[k] - want[k])) <= 2 * TABLE_RTOL * scale
+        assert np.max(np.abs(got[k] - want[k])) <= 2e-9 * scale
 
 
 def test_nodes_are_interpolated() -> None:
@@ -65,7 +65,7 @@ def test_nodes_are_interpolated() -> None:
 
 
 def test_kinked_source_is_refused() -> None:
-    def kink(s: np.ndarray) -> PathDerivatives:
+    def kink(s: np.ndarray, side: np.ndarray) -> PathDerivatives:
         x = np.asarray(s)[:, None] - 0.37
         z = np.zeros_like(x)
         return np.abs(x) ** 3.5, 3.5 * np.sign(x) * np.abs(x) ** 2.5, z, z

@@ -30,9 +30,16 @@ from numpy.typing import NDArray
 
 from nurbsplan.arclength import ArcLength, arc_length
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.limits import QUANTITIES as LIMIT_QUANTITIES
+from nurbsplan.limits import check_limits
 from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.optimize.path_table import JointPathTable, tabulate_path
 from nurbsplan.profile import SCurveProfile, plan_scurve
+from nurbsplan.robot.joint_path import (
+    JointTrajectory,
+    curve_derivatives_s,
+    joint_path_from_points,
+)
 from nurbsplan.robot.model import JointLimits, RobotModel
 
 if TYPE_CHECKING:
@@ -40,7 +47,7 @@ if TYPE_CHECKING:
 
 Array = NDArray[np.float64]
 
-QUANTITIES = ("position", "velocity", "acceleration", "jerk", "path_acceleration", "path_jerk")
+QUANTITIES = LIMIT_QUANTITIES + ("path_acceleration", "path_jerk")
 """Names of the checked quantities; ``path_*`` are the tangential ones against A_m, J_m."""
 
 PATH_LIMIT_RTOL = 1e-9
@@ -131,6 +138,10 @@ class FeedrateEvaluation:
         return self.binding.ratio <= 1.0
 
 
+KNOT_SIDE_RTOL = 1e-11
+"""One-sided limits at a knot are taken this fraction of the parameter domain inside the span:
+the s-derivatives then move by about |q^(4)| 1e-11 |C_u| (picometres), far below TABLE_RTOL."""
+
 GRID_RTOL = 1e-9
 """Round-off absorbed when counting grid samples: N = ceil(duration / T - GRID_RTOL) + 1
 (docs/architecture.md, *Sample grid*)."""
@@ -157,13 +168,6 @@ class SampledPlan:
     qd: Array
     qdd: Array
     qddd: Array
-
-
-def _worst_per_joint(values: Array, limit: Array) -> tuple[Array, Array]:
-    """Largest |value| / limit per joint and its sample, for values shape (n, 6)."""
-    ratio = np.abs(values) / limit
-    idx = np.argmax(ratio, axis=0)
-    return ratio[idx, np.arange(ratio.shape[1])], idx
 
 
 @dataclass(frozen=True)
@@ -211,31 +215,32 @@ class FeedrateProblem:
         return SampledPlan(profile, t, s, state.a, state.j, q, qd, qdd, qddd)
 
     def check(self, plan: SampledPlan) -> tuple[Array, BindingConstraint]:
-        """Largest ratio per joint and quantity (shape (6, 4)) and the worst one overall."""
-        lim, period = self.limits, self.period
-        centre, half = 0.5 * (lim.upper + lim.lower), 0.5 * (lim.upper - lim.lower)
-        ratios = np.zeros((6, 4))
-        where = np.zeros((6, 4), dtype=np.intp)
-        ratios[:, 0], where[:, 0] = _worst_per_joint(plan.q - centre, half)
-        analytic = (plan.qd, plan.qdd, plan.qddd)
-        bounds = (lim.velocity, lim.acceleration, lim.jerk)
-        fd = plan.q
-        for k in range(1, 4):
-            r_a, i_a = _worst_per_joint(analytic[k - 1], bounds[k - 1])
-            # finite differences of the sampled q: what a 1 kHz controller sees
-            fd = np.diff(fd, axis=0) / period
-            r_f, i_f = _worst_per_joint(fd, bounds[k - 1]) if fd.shape[0] else (r_a, i_a)
-            use_fd = r_f > r_a
-            ratios[:, k] = np.where(use_fd, r_f, r_a)
-            where[:, k] = np.where(use_fd, i_f, i_a)
-        joint, quantity = np.unravel_index(int(np.argmax(ratios)), ratios.shape)
+        """Largest ratio per joint and quantity (shape (6, 4)) and the worst one overall.
+
+        The joint limits are checked by :func:`nurbsplan.limits.check_limits` (analytic values
+        and backward finite differences from rest, the worse of the two); the tangential
+        ``|a| <= A_m``, ``|j| <= J_m`` of the law here.
+        """
+        trajectory = JointTrajectory(
+            t=plan.t,
+            s=plan.s,
+            u=np.full(plan.t.shape, np.nan),  # the table does not carry u; s locates samples
+            q=plan.q,
+            qd=plan.qd,
+            qdd=plan.qdd,
+            qddd=plan.qddd,
+            period=self.period,
+        )
+        report = check_limits(trajectory, self.limits, tolerance=0.0)
+        ratios = np.ascontiguousarray(report.ratio.T)
+        quantity, joint = np.unravel_index(int(np.argmax(report.ratio)), report.ratio.shape)
         worst = BindingConstraint(
             joint=int(joint) + 1,
             quantity=QUANTITIES[int(quantity)],
-            ratio=float(ratios[joint, quantity]),
-            sample=int(where[joint, quantity]),
-            t=float(plan.t[where[joint, quantity]]),
-            s=float(plan.s[where[joint, quantity]]),
+            ratio=float(report.ratio[quantity, joint]),
+            sample=int(report.index[quantity, joint]),
+            t=float(report.t[quantity, joint]),
+            s=float(report.s[quantity, joint]),
         )
         prof = plan.profile
         path = (
@@ -315,14 +320,24 @@ def feedrate_problem(
     UnreachableError
         The path leaves the workspace (from the IK).
     """
-    from nurbsplan.robot.joint_path import joint_path
-
     if not (np.isfinite(period) and period > 0):
         raise InvalidInputError(f"period is {period!r}; expected a finite period > 0 (s)")
     arc = arc if arc is not None else arc_length(curve)
+    knots = np.asarray(curve.breakpoints, dtype=float)[1:-1]
+    u_lo, u_hi = curve.domain
+    nudge = KNOT_SIDE_RTOL * (u_hi - u_lo)
+    s_breaks = np.asarray(arc.s_of_u(knots), dtype=float) if knots.size else np.zeros(0)
 
-    def source(s: Array) -> tuple[Array, Array, Array, Array]:
-        path = joint_path(curve, robot, placement, s, arc=arc)
+    def source(s: Array, side: Array) -> tuple[Array, Array, Array, Array]:
+        u = np.asarray(arc.u_of_s(s), dtype=float)
+        # at a knot the third s-derivative jumps: take the one-sided limit asked for
+        at = np.flatnonzero(np.isin(s, s_breaks) & (side != 0))
+        if at.size:
+            k = np.searchsorted(s_breaks, s[at])
+            u[at] = knots[k] + side[at] * nudge
+        c = curve_derivatives_s(curve, u, order=4)
+        path = joint_path_from_points(robot, placement, s, c[0], c[1], c[2], c[3], c[4])
         return path.q, path.q_s, path.q_ss, path.q_sss
 
-    return FeedrateProblem(tabulate_path(source, arc.length, nodes=nodes), robot.limits, period)
+    table = tabulate_path(source, arc.length, breaks=s_breaks, nodes=nodes)
+    return FeedrateProblem(table, robot.limits, period)

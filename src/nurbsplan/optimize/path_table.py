@@ -34,10 +34,12 @@ from numpy.typing import NDArray
 
 from nurbsplan.errors import InvalidInputError
 
-TABLE_RTOL = 1e-9
+TABLE_RTOL = 1e-6
 """Largest midpoint error of each of q, q1, q2, q3 relative to its largest magnitude over the
-path. 1e-9 keeps the joint limit ratios within about 1e-9 of a direct evaluation, far below
-the optimiser's mesh tolerance."""
+path. The IK source's own s-derivatives on the star carry about 2e-7 of relative round-off
+(the table stops improving there at 16k nodes), so 1e-6: the limit ratios of a trial are then
+within about 1e-6 of a direct evaluation, and the optimum is re-checked against the direct
+path (docs/optimisation.md)."""
 
 TABLE_MAX_NODES = 1 << 16
 """Refinement gives up beyond this node count."""
@@ -46,7 +48,14 @@ Array = NDArray[np.float64]
 PathDerivatives = tuple[Array, Array, Array, Array]
 """``(q, q1, q2, q3)``: q and its first three s-derivatives, each shape (n, dof)."""
 
-__all__ = ["TABLE_MAX_NODES", "TABLE_RTOL", "JointPathTable", "PathDerivatives", "tabulate_path"]
+__all__ = [
+    "TABLE_MAX_NODES",
+    "TABLE_RTOL",
+    "JointPathTable",
+    "PathDerivatives",
+    "PathSource",
+    "tabulate_path",
+]
 
 
 def _falling(j: int, k: int) -> float:
@@ -54,14 +63,14 @@ def _falling(j: int, k: int) -> float:
     return float(factorial(j) // factorial(j - k)) if j >= k else 0.0
 
 
-def _hermite(left: Array, right: Array, h: float) -> Array:
+def _hermite(left: Array, right: Array, h: Array) -> Array:
     """Coefficients in ``tau = (s - s_left) / h`` of two-point Hermite interpolants.
 
     ``left, right`` have shape (n_int, K, dof): derivatives 0..K-1 (per unit s) at the interval
     ends. Returns shape (n_int, 2K, dof) with ``p(tau) = sum_j a_j tau^j`` of degree 2K - 1.
     """
     k_orders = left.shape[1]
-    scale = (h ** np.arange(k_orders))[None, :, None]
+    scale = (h[:, None] ** np.arange(k_orders))[:, :, None]
     d_left, d_right = left * scale, right * scale
     a = np.empty((left.shape[0], 2 * k_orders, left.shape[2]))
     a[:, :k_orders] = d_left / np.array([factorial(j) for j in range(k_orders)])[None, :, None]
@@ -81,12 +90,14 @@ class JointPathTable:
     Attributes
     ----------
     s_nodes : ndarray, shape (m,)
-        Node arc lengths (m), uniform from 0 to ``length``.
+        Node arc lengths (m) from 0 to ``length``, uniform within each piece between breaks.
     length : float
         Path length (m).
     midpoint_error : ndarray, shape (4,)
         Largest midpoint difference table vs source of q, q1, q2, q3 relative to each one's
         largest magnitude (dimensionless), measured when the table was built.
+    left, width : ndarray, shape (m - 1,)
+        Left end (m) and width (m) of every interval.
     coefficients : tuple of 2 ndarray, shapes (8, m - 1, dof) and (6, m - 1, dof)
         Power-basis coefficients in ``tau = (s - s_k) / h`` of the degree-7 piece for q and the
         degree-5 piece for q1 (whose tau-derivatives give q2 and q3).
@@ -96,6 +107,8 @@ class JointPathTable:
     length: float
     midpoint_error: Array
     coefficients: tuple[Array, Array] = field(repr=False)
+    left: Array = field(repr=False, default_factory=lambda: np.zeros(0))
+    width: Array = field(repr=False, default_factory=lambda: np.zeros(0))
 
     def evaluate(self, s: Array) -> PathDerivatives:
         """``(q, q1, q2, q3)`` at arc lengths ``s`` (shape (n,), m, within [0, length]).
@@ -103,11 +116,9 @@ class JointPathTable:
         Returns four arrays of shape (n, dof); per metre, per metre squared, per metre cubed.
         """
         s = np.asarray(s, dtype=float)
-        n_int = self.s_nodes.size - 1
-        h = self.length / n_int
-        x = s * (1.0 / h)
-        idx = np.clip(np.floor(x).astype(np.intp), 0, n_int - 1)
-        tau = (x - idx)[:, None]
+        idx = np.clip(np.searchsorted(self.left, s, side="right") - 1, 0, self.left.size - 1)
+        h = self.width[idx][:, None]
+        tau = (s[:, None] - self.left[idx][:, None]) / h
         c0 = np.take(self.coefficients[0], idx, axis=1)  # (8, n, dof)
         q = c0[-1].copy()
         for j in range(c0.shape[0] - 2, -1, -1):
@@ -128,10 +139,13 @@ class JointPathTable:
         return q, p, d1 * (1.0 / h), d2 * (2.0 / h**2)
 
 
-def _build(values: PathDerivatives, h: float) -> tuple[Array, Array]:
-    data = np.stack(values, axis=1)  # (m, 4, dof)
-    a0 = _hermite(data[:-1], data[1:], h)  # degree 7, for q
-    a1 = _hermite(data[:-1, 1:], data[1:, 1:], h)  # degree 5, for q1 (and q2, q3)
+def _build(
+    left_values: PathDerivatives, right_values: PathDerivatives, h: Array
+) -> tuple[Array, Array]:
+    lo = np.stack(left_values, axis=1)  # (n_int, 4, dof): derivatives 0..3 at left ends
+    hi = np.stack(right_values, axis=1)
+    a0 = _hermite(lo, hi, h)  # degree 7, for q
+    a1 = _hermite(lo[:, 1:], hi[:, 1:], h)  # degree 5, for q1 (and q2, q3)
     # layout (degree + 1, n_int, dof): each Horner step reads one contiguous block
     return (
         np.ascontiguousarray(a0.transpose(1, 0, 2)),
@@ -139,9 +153,15 @@ def _build(values: PathDerivatives, h: float) -> tuple[Array, Array]:
     )
 
 
+PathSource = Callable[[Array, Array], PathDerivatives]
+"""``source(s, side) -> (q, q1, q2, q3)``: the exact path at arc lengths ``s`` (n,), sorted;
+``side`` (n,) is -1 for the limit from the left at a break, +1 from the right, 0 inside."""
+
+
 def tabulate_path(
-    source: Callable[[Array], PathDerivatives],
+    source: PathSource,
     length: float,
+    breaks: Array | None = None,
     nodes: int = 257,
     rtol: float = TABLE_RTOL,
 ) -> JointPathTable:
@@ -149,13 +169,17 @@ def tabulate_path(
 
     Parameters
     ----------
-    source : callable ``s (n,) -> (q, q1, q2, q3)``, each (n, dof)
-        The exact joint path and its s-derivatives (e.g. from
-        ``nurbsplan.robot.joint_path.joint_path``).
+    source : callable ``(s (n,), side (n,)) -> (q, q1, q2, q3)``, each (n, dof)
+        The exact joint path and its s-derivatives; ``side`` asks for one-sided limits at the
+        breaks (see :data:`PathSource`).
     length : float
         Path length (m), > 0.
+    breaks : array_like, shape (k,), optional
+        Arc lengths in (0, length) where ``q3`` may jump (the s of a cubic NURBS's knots: the
+        path is only C^2 there). Each piece between breaks gets its own nodes.
     nodes : int
-        First node count, >= 2; the interval count doubles until the check passes.
+        First total node count, >= 2 (at least one interval per piece); the interval count
+        doubles until the check passes.
     rtol : float
         Target relative midpoint error, > 0.
 
@@ -166,7 +190,7 @@ def tabulate_path(
     Raises
     ------
     InvalidInputError
-        Bad length, nodes or rtol, or the error stops shrinking above rtol.
+        Bad length, breaks, nodes or rtol, or the error stops shrinking above rtol.
     """
     if not (np.isfinite(length) and length > 0):
         raise InvalidInputError(f"length is {length!r}; expected a finite length > 0 (m)")
@@ -174,30 +198,56 @@ def tabulate_path(
         raise InvalidInputError(f"nodes is {nodes!r}; expected >= 2")
     if not (np.isfinite(rtol) and rtol > 0):
         raise InvalidInputError(f"rtol is {rtol!r}; expected > 0")
-    m = nodes
+    inner = np.unique(np.asarray(breaks if breaks is not None else [], dtype=float))
+    if inner.size and not (inner[0] > 0 and inner[-1] < length):
+        raise InvalidInputError(f"breaks span [{inner[0]!r}, {inner[-1]!r}]; expected in (0, L)")
+    edges = np.concatenate([[0.0], inner, [float(length)]])
+    pieces = np.diff(edges)
+    intervals = int(nodes) - 1
     previous = np.inf
     while True:
-        s_nodes = np.linspace(0.0, length, m)
-        values = source(s_nodes)
-        coefficients = _build(values, length / (m - 1))
-        table = JointPathTable(s_nodes, float(length), np.zeros(4), coefficients)
-        mids = 0.5 * (s_nodes[1:] + s_nodes[:-1])
-        exact = source(mids)
+        per_piece = np.maximum(1, np.round(intervals * pieces / length).astype(int))
+        left = np.concatenate(
+            [
+                a + (b - a) * np.arange(k) / k
+                for a, b, k in zip(edges[:-1], edges[1:], per_piece, strict=True)
+            ]
+        )
+        right = np.concatenate(
+            [a + (b - a) * np.arange(1, k + 1) / k
+             for a, b, k in zip(edges[:-1], edges[1:], per_piece, strict=True)]
+        )  # fmt: skip
+        right[np.cumsum(per_piece) - 1] = edges[1:]
+        h = right - left
+        # one call with all points in order (IK follows its branch along s)
+        s_all = np.empty(2 * left.size)
+        s_all[0::2], s_all[1::2] = left, right
+        side = np.zeros(s_all.size)
+        side[0::2] = 1.0
+        side[1::2] = -1.0
+        values = source(s_all, side)
+        left_values = tuple(v[0::2] for v in values)
+        right_values = tuple(v[1::2] for v in values)
+        coefficients = _build(left_values, right_values, h)  # type: ignore[arg-type]
+        s_nodes = np.concatenate([left, [float(length)]])
+        table = JointPathTable(s_nodes, float(length), np.zeros(4), coefficients, left, h)
+        mids = left + 0.5 * h
+        exact = source(mids, np.zeros(mids.size))
         approx = table.evaluate(mids)
         err = np.empty(4)
         for k in range(4):
-            scale = max(float(np.max(np.abs(values[k]))), float(np.max(np.abs(exact[k]))))
+            scale = float(np.max(np.abs(values[k])))
             diff = float(np.max(np.abs(approx[k] - exact[k])))
             err[k] = diff / scale if scale > 0 else diff
         worst = float(np.max(err))
         if worst <= rtol:
-            return JointPathTable(s_nodes, float(length), err, coefficients)
-        if 2 * m - 1 > TABLE_MAX_NODES or worst > 0.5 * previous:
+            return JointPathTable(s_nodes, float(length), err, coefficients, left, h)
+        if 2 * intervals + 1 > TABLE_MAX_NODES or worst > 0.5 * previous:
             k = int(np.argmax(err))
             raise InvalidInputError(
-                f"joint path table: relative error of derivative {k} is {err[k]:.3g} at {m} "
-                f"nodes and no longer shrinks; expected <= {rtol:g} (is the path smooth and "
-                "away from singularities?)"
+                f"joint path table: relative error of derivative {k} is {err[k]:.3g} at "
+                f"{intervals + 1} nodes and no longer shrinks; expected <= {rtol:g} (is the "
+                "path smooth between its breaks and away from singularities?)"
             )
         previous = worst
-        m = 2 * m - 1
+        intervals *= 2
