@@ -151,7 +151,7 @@ def _law_states(law: FeedrateLaw, period: float) -> ProfileState:
 
 
 def _check_law_length(law: FeedrateLaw, length: float) -> None:
-    end = float(law.evaluate(law.duration).s)
+    end = float(np.asarray(law.evaluate(np.array([law.duration])).s).reshape(-1)[0])
     if abs(end - length) > LAW_LENGTH_RTOL * length:
         raise InvalidInputError(
             f"the feedrate law ends at s = {end!r} m but the curve is {length!r} m long; "

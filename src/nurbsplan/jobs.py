@@ -285,6 +285,34 @@ def _robot(t: Table, base_dir: Path) -> RobotSpec:
     return spec
 
 
+def load_limits_file(path: str | Path) -> dict[str, np.ndarray]:
+    """Read a joint-limits file for ``nurbsplan check``: the fields of a job's
+    ``[robot.limits]`` table at its top level (``velocity_deg_s``, ``acceleration_deg_s2``,
+    ``jerk_deg_s3``, ``lower_deg``, ``upper_deg``; one number stands for all six joints).
+
+    Returns the given limits in SI (rad, rad/s, ...), keyed like :class:`JointLimits` fields.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"{path}: no such limits file")
+    if path.stat().st_size > MAX_JOB_FILE_BYTES:
+        raise InvalidInputError(f"{path}: larger than {MAX_JOB_FILE_BYTES} bytes")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InvalidInputError(f"{path}: malformed TOML: {exc}") from None
+    t = Table(data, str(path))
+    fields = {
+        "lower": _opt_vec(t, "lower_deg", DEG, positive=False),
+        "upper": _opt_vec(t, "upper_deg", DEG, positive=False),
+        "velocity": _opt_vec(t, "velocity_deg_s", DEG),
+        "acceleration": _opt_vec(t, "acceleration_deg_s2", DEG),
+        "jerk": _opt_vec(t, "jerk_deg_s3", DEG),
+    }
+    t.finish()
+    return {k: v for k, v in fields.items() if v is not None}
+
+
 def _opt_vec(t: Table, key: str, scale: float, positive: bool = True) -> np.ndarray | None:
     if not t.has(key):
         return None

@@ -92,7 +92,8 @@ def _curve(job: JobSpec) -> NurbsCurve:
     return builtin_curve(spec.builtin or "star")
 
 
-def _robot(job: JobSpec) -> RobotModel:
+def robot_from_job(job: JobSpec) -> RobotModel:
+    """The job's robot: the preset or its URDF + OPW parameters, with its limit overrides."""
     spec = job.robot
     overrides = {
         name: getattr(spec, name)
@@ -139,7 +140,7 @@ def scenario_from_job(job: JobSpec) -> Scenario:
         name=job.name,
         curve=curve,
         arc=arc_length(curve),
-        robot=_robot(job),
+        robot=robot_from_job(job),
         placement=placement,
         feedrate_max=lim.feedrate_max,
         acceleration=lim.acceleration,

@@ -1,0 +1,93 @@
+"""``nurbsplan check TRAJ.csv``: check any planner's joint trajectory against the limits.
+
+The trajectory is read as a controller would receive it: ``t_s`` and ``q1_deg`` .. ``q6_deg``
+on a uniform grid, differentiated by backward finite differences at its own sample rate. Exit
+code 0 when every limit holds at every sample, 1 when one does not, 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import replace
+
+import numpy as np
+
+from nurbsplan.cli import EXIT_OK, EXIT_VIOLATION
+
+NAME = "check"
+HELP = "check a joint trajectory CSV against joint limits (exit 1 if any limit is broken)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("trajectory", metavar="TRAJ.csv",
+                        help="CSV with t_s and q1_deg..q6_deg columns (uniform sample times)")
+    parser.add_argument("--robot", default="kr16_2", metavar="NAME|JOB.toml",
+                        help="the robot preset (kr16_2, default) or a job file whose robot "
+                        "and robot.limits are used")
+    parser.add_argument("--limits", metavar="LIMITS.toml",
+                        help="joint limits overriding the robot's (fields as in a job's "
+                        "[robot.limits]: velocity_deg_s, acceleration_deg_s2, jerk_deg_s3, "
+                        "lower_deg, upper_deg)")
+    parser.add_argument("--not-from-rest", action="store_true",
+                        help="the trajectory does not start at rest (the first samples' "
+                        "differences are then not checked)")
+    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    from nurbsplan.io.trajectory_csv import read_joint_csv
+    from nurbsplan.jobs import load_job, load_limits_file
+    from nurbsplan.limits import QUANTITIES, check_limits
+    from nurbsplan.robot.joint_path import joint_trajectory_from_samples
+    from nurbsplan.robot.model import kr16_2
+    from nurbsplan.scenario import robot_from_job
+
+    if args.robot == "kr16_2":
+        robot = kr16_2()
+    elif args.robot.endswith((".toml", ".json")):
+        robot = robot_from_job(load_job(args.robot))
+    else:
+        from nurbsplan.errors import InvalidInputError
+
+        raise InvalidInputError(
+            f"--robot {args.robot!r}: expected kr16_2 or a job file (.toml or .json)"
+        )
+    limits = robot.limits
+    if args.limits:
+        limits = replace(limits, **load_limits_file(args.limits))
+    t, q, columns = read_joint_csv(args.trajectory)
+    traj = joint_trajectory_from_samples(
+        t, q, columns.get("s_mm", np.full(t.size, np.nan)) * 1e-3, columns.get("u"),
+        start_at_rest=not args.not_from_rest,
+    )
+    report = check_limits(traj, limits, start_at_rest=not args.not_from_rest)
+    if args.json:
+        data = {
+            "file": str(args.trajectory),
+            "samples": int(t.size),
+            "period_s": traj.period,
+            "passed": report.passed,
+            "tolerance": report.tolerance,
+            "max_ratio": {q: [float(r) for r in report.ratio[k]]
+                          for k, q in enumerate(QUANTITIES)},
+            "violations": [
+                {"joint": v.joint + 1, "quantity": v.quantity, "ratio": v.ratio,
+                 "t_s": v.t, "samples": v.samples}
+                for v in report.violations
+            ],
+        }
+        json.dump(data, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print(f"{args.trajectory}: {t.size} samples every {traj.period * 1e3:.6g} ms")
+        print("largest |value| / limit per joint (finite differences of the sampled q):")
+        print(f"  {'':13}" + "".join(f"{'A' + str(i):>10}" for i in range(1, 7)))
+        for k, quantity in enumerate(QUANTITIES):
+            print(f"  {quantity:13}" + "".join(f"{r:10.4f}" for r in report.ratio[k]))
+        for v in report.violations:
+            print(f"  VIOLATION: A{v.joint + 1} {v.quantity} at {v.ratio:.6g} x its limit, "
+                  f"t = {v.t:.4f} s ({v.samples} samples over)")
+        print(report.summary())
+    return EXIT_OK if report.passed else EXIT_VIOLATION
