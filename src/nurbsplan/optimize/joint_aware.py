@@ -14,6 +14,7 @@ import numpy as np
 
 from nurbsplan.optimize.constant import (
     FEEDRATE_BOUNDS,
+    INITIAL_FEEDRATE,
     PAPER_ACCELERATION,
     PAPER_JERK,
     Status,
@@ -92,7 +93,7 @@ def optimal_feedrate_and_limits(
         Boxes for F (m/s), A_m (m/s^2), J_m (m/s^3); each ``0 < lower < upper``. The defaults
         cap A_m and J_m at the paper's values.
     initial : (float, float, float), optional
-        Start (F, A_m, J_m); default: the geometric middle of each box.
+        Start (F, A_m, J_m); default: (INITIAL_FEEDRATE, the largest A_m, the largest J_m).
     options : PatternSearchOptions, optional
 
     Returns
@@ -107,7 +108,11 @@ def optimal_feedrate_and_limits(
     ]
     lower = np.log([b[0] for b in boxes])
     upper = np.log([b[1] for b in boxes])
-    x0 = 0.5 * (lower + upper) if initial is None else np.clip(np.log(initial), lower, upper)
+    # default start: the paper's search start with the largest A_m, J_m allowed (the F-only
+    # problem's corner), so the search begins where the paper's does rather than in the box's
+    # middle (on the star the middle leads to a slow low-feedrate island)
+    start = (INITIAL_FEEDRATE, boxes[1][1], boxes[2][1]) if initial is None else initial
+    x0 = np.clip(np.log(start), lower, upper)
     trials = _Trials(problem)
 
     def trial(x: np.ndarray) -> FeedrateEvaluation:
