@@ -78,7 +78,9 @@ def _gauss(
     nodes, weights = rule
     half = 0.5 * (b - a)
     u = (0.5 * (a + b))[:, None] + half[:, None] * nodes
-    return half * (speed(curve, u) @ weights)
+    # Elementwise product and np.sum, not a BLAS dot: np.sum of the 8 weights is exactly 2.0
+    # (the dot gives 2 - 2e-16), so a constant speed integrates without a stray ulp.
+    return half * np.sum(speed(curve, u) * weights, axis=-1)
 
 
 @dataclass(frozen=True, eq=False)
