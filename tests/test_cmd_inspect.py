@@ -108,3 +108,41 @@ def test_parse_spline() -> None:
     assert parse_spline("3") == 3
     assert parse_spline("2F") == "2F"
     assert parse_spline("#30") == "30"
+
+
+def test_feedrate_options_print_the_profile(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(capsys, "inspect", "star", "--feedrate", "89.035")
+    assert code == 0 and err == ""
+    # Defaults are the paper's A_m = 500 mm/s^2, J_m = 20000 mm/s^3; with A^2/J = 12.5 mm/s < F
+    # the profile reaches every limit and lasts L/F + F/A + A/J.
+    length_mm = arc_length(star()).length * 1000
+    duration = length_mm / 89.035 + 89.035 / 500 + 500 / 20000
+    assert "profile          F 89.035 mm/s, A 500 mm/s^2, J 20000 mm/s^3" in out
+    assert "  case           AFA (feedrate and acceleration limits reached)" in out
+    assert f"  duration       {duration:.6f} s" in out
+    assert "  phases (s)     0.025000 0.153070 0.025000 " in out
+
+
+def test_feedrate_options_in_json(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "inspect", "star", "--json", "--feedrate", "10", "--acc", "2000",
+                       "--jerk", "1e5")
+    assert code == 0
+    profile = json.loads(out)["profile"]
+    length_mm = arc_length(star()).length * 1000
+    # A^2/J = 40 mm/s > F: the acceleration limit is never reached; T = L/F + 2 sqrt(F/J).
+    assert profile["case"] == "-F-"
+    assert_allclose(profile["duration_s"], length_mm / 10 + 2 * np.sqrt(10 / 1e5), rtol=1e-14)
+    assert profile["acceleration_mm_s2"] == 2000 and profile["jerk_mm_s3"] == 1e5
+    assert_allclose(sum(profile["phase_durations_s"]), profile["duration_s"], rtol=1e-15)
+    assert len(profile["phase_starts_s"]) == 8 and len(profile["phase_jerks_mm_s3"]) == 7
+    assert_allclose(profile["peak_feedrate_mm_s"], 10.0, rtol=1e-15)
+
+
+def test_profile_options_are_checked(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(capsys, "inspect", "star", "--jerk", "5")
+    assert code == 2 and out == ""
+    assert "--jerk = 5.0 given without --feedrate" in err
+    code, _, err = run(capsys, "inspect", "star", "--feedrate", "0")
+    assert code == 2 and "--feedrate = 0.0 mm/s; expected a finite value > 0" in err
+    code, _, err = run(capsys, "inspect", "star", "--feedrate", "50", "--acc", "nan")
+    assert code == 2 and "--acc = nan mm/s^2" in err

@@ -5,22 +5,39 @@ position and radius) and the bounding box, in mm; ``--json`` prints the same as 
 on stdout. :func:`describe` builds the data and :func:`format_text` renders it, so further
 sections (feedrate results, say) are added by putting more keys into the dictionary and more
 lines into the text.
+
+With ``--feedrate`` (mm/s; ``--acc`` mm/s^2 and ``--jerk`` mm/s^3 default to the paper's
+A_m = 500 and J_m = 20000) it also plans the rest-to-rest jerk-limited S-curve over the curve's
+length (:func:`nurbsplan.profile.plan_scurve`) and prints its case, duration and phase times
+(:func:`describe_profile`, key ``profile``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 from typing import Any
 
 from nurbsplan.arclength import arc_length, curvature_peaks
+from nurbsplan.errors import InvalidInputError
 from nurbsplan.io import load_curve
 from nurbsplan.nurbs import NurbsCurve, bounding_box
+from nurbsplan.profile import plan_scurve
 
 NAME = "inspect"
 HELP = "describe a curve: degree, control points, length, curvature peaks, bounding box (mm)"
 
 MM_PER_M = 1000.0
+#: The paper's limits along the path (its case study), the defaults of --acc and --jerk.
+PAPER_ACC_MM_S2 = 500.0
+PAPER_JERK_MM_S3 = 20000.0
+CASE_MEANING = {
+    "AFA": "feedrate and acceleration limits reached",
+    "-F-": "feedrate reached, acceleration limit not",
+    "A-A": "acceleration limit reached, feedrate not",
+    "---": "neither feedrate nor acceleration limit reached (jerk only)",
+}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -38,12 +55,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="for DXF files holding several SPLINE entities: the 0-based index, or the handle "
         "(write #30 for a handle made of digits)",
     )
+    parser.add_argument(
+        "--feedrate", type=float, metavar="MM_S", default=None,
+        help="also plan the rest-to-rest S-curve at this feedrate (mm/s) and print it",
+    )
+    parser.add_argument(
+        "--acc", type=float, metavar="MM_S2", default=None,
+        help=f"tangential acceleration limit, mm/s^2 (default {PAPER_ACC_MM_S2:g}, the paper's)",
+    )
+    parser.add_argument(
+        "--jerk", type=float, metavar="MM_S3", default=None,
+        help=f"tangential jerk limit, mm/s^3 (default {PAPER_JERK_MM_S3:g}, the paper's)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Load the curve, describe it and print the description; return the exit code."""
     curve = load_curve(args.curve, spline=parse_spline(args.spline))
     data = describe(curve, source=args.curve)
+    limits = _profile_limits(args)
+    if limits is not None:
+        data["profile"] = describe_profile(data["length_mm"], *limits)
     print(json.dumps(data, indent=2) if args.json else format_text(data))
     return 0
 
@@ -55,6 +87,49 @@ def parse_spline(value: str | None) -> int | str | None:
     if value.isdigit():
         return int(value)
     return value.removeprefix("#")
+
+
+def _profile_limits(args: argparse.Namespace) -> tuple[float, float, float] | None:
+    """(feedrate, acc, jerk) in mm units from the options, or None without --feedrate."""
+    if args.feedrate is None:
+        for option in ("acc", "jerk"):
+            if getattr(args, option) is not None:
+                raise InvalidInputError(
+                    f"--{option} = {getattr(args, option)!r} given without --feedrate; "
+                    "expected --feedrate MM_S to plan a profile"
+                )
+        return None
+    acc = PAPER_ACC_MM_S2 if args.acc is None else args.acc
+    jerk = PAPER_JERK_MM_S3 if args.jerk is None else args.jerk
+    for option, value, unit in (("feedrate", args.feedrate, "mm/s"), ("acc", acc, "mm/s^2"),
+                                ("jerk", jerk, "mm/s^3")):
+        if not (math.isfinite(value) and value > 0.0):
+            raise InvalidInputError(f"--{option} = {value!r} {unit}; expected a finite value > 0")
+    return args.feedrate, acc, jerk
+
+
+def describe_profile(length_mm: float, feedrate_mm_s: float, acc_mm_s2: float,
+                     jerk_mm_s3: float) -> dict[str, Any]:
+    """Plan the rest-to-rest S-curve over the length and return it as JSON-ready data.
+
+    Keys: ``feedrate_mm_s``, ``acceleration_mm_s2``, ``jerk_mm_s3`` (the limits), ``case``
+    and ``case_meaning``, ``duration_s``, ``peak_feedrate_mm_s``, ``phase_durations_s`` and
+    ``phase_jerks_mm_s3`` (7 each), ``phase_starts_s`` (8, the last is the end).
+    """
+    profile = plan_scurve(length_mm / MM_PER_M, feedrate_mm_s / MM_PER_M, acc_mm_s2 / MM_PER_M,
+                          jerk_mm_s3 / MM_PER_M)
+    return {
+        "feedrate_mm_s": feedrate_mm_s,
+        "acceleration_mm_s2": acc_mm_s2,
+        "jerk_mm_s3": jerk_mm_s3,
+        "case": profile.case,
+        "case_meaning": CASE_MEANING[profile.case],
+        "duration_s": profile.duration,
+        "peak_feedrate_mm_s": float(profile.v[3]) * MM_PER_M,
+        "phase_durations_s": profile.durations.tolist(),
+        "phase_jerks_mm_s3": (profile.jerks * MM_PER_M).tolist(),
+        "phase_starts_s": profile.t.tolist(),
+    }
 
 
 def describe(curve: NurbsCurve, source: str) -> dict[str, Any]:
@@ -112,4 +187,18 @@ def format_text(data: dict[str, Any]) -> str:
         )
         lines.append(f"  {'s (mm)':>12}  {'radius (mm)':>12}  {'u':>10}")
         lines += [f"  {p['s_mm']:12.3f}  {p['radius_mm']:12.3f}  {p['u']:10.6f}" for p in peaks]
+    if "profile" in data:
+        lines += _profile_lines(data["profile"])
     return "\n".join(lines)
+
+
+def _profile_lines(profile: dict[str, Any]) -> list[str]:
+    times = " ".join(f"{t:.6f}" for t in profile["phase_durations_s"])
+    return [
+        f"profile          F {profile['feedrate_mm_s']:g} mm/s, "
+        f"A {profile['acceleration_mm_s2']:g} mm/s^2, J {profile['jerk_mm_s3']:g} mm/s^3",
+        f"  case           {profile['case']} ({profile['case_meaning']})",
+        f"  duration       {profile['duration_s']:.6f} s",
+        f"  peak feedrate  {profile['peak_feedrate_mm_s']:.6f} mm/s",
+        f"  phases (s)     {times}",
+    ]
