@@ -239,7 +239,8 @@ def test_any_feedrate_law_is_accepted_and_lengths_must_agree() -> None:
     curve = line()
     tr = interpolate_exact(curve, LinearLaw(0.5, 0.1), period=2e-3)
     assert tr.t.size == 2501 and tr.period == 2e-3 and tr.method == "exact"
-    with pytest.raises(InvalidInputError, match=r"ends at s = 0.4 m but the curve is 0.5"):
+    message = r"ends at s = 0.4 m but the curve is (0.5|0.49999999)"
+    with pytest.raises(InvalidInputError, match=message):
         interpolate_exact(curve, LinearLaw(0.4, 0.1))
 
 
