@@ -18,6 +18,27 @@ from nurbsplan.errors import (
 
 __version__ = "0.1.0"
 
+# The pipeline API (nurbsplan.api) imports Pinocchio and SciPy; load it on first use so that
+# `import nurbsplan` and the command line start fast.
+_API = (
+    "check",
+    "load_scenario",
+    "paper_scenario",
+    "plan_constant",
+    "plan_variable_feedrate",
+    "scenario_from_job",
+    "simulate_plan",
+    "verify_law",
+)
+
+
+def __getattr__(name: str) -> object:
+    if name in _API:
+        from nurbsplan import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'nurbsplan' has no attribute {name!r}")
+
 __all__ = [
     "InfeasibleError",
     "InvalidInputError",
@@ -26,4 +47,5 @@ __all__ = [
     "SingularityError",
     "UnreachableError",
     "__version__",
+    *_API,
 ]

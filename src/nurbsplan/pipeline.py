@@ -117,7 +117,8 @@ def verify_law(scenario: Scenario, law: Any, name: str) -> VerifiedPlan:
     else:
         cartesian = interpolate_exact(scenario.curve, law, scenario.period, arc=scenario.arc)
     path = joint_path(
-        scenario.curve, scenario.robot, scenario.placement, cartesian.s, arc=scenario.arc
+        scenario.curve, scenario.robot, scenario.placement, cartesian.s, arc=scenario.arc,
+        options=scenario.ik,
     )
     joints = trajectory_from_path(
         path, cartesian.t, cartesian.u, cartesian.sd, cartesian.sdd, cartesian.sddd,
@@ -166,7 +167,8 @@ def plan_constant(
     upper = min(feedrate_bounds[1], scenario.feedrate_max)
     bounds = (min(feedrate_bounds[0], 0.5 * upper), upper)
     problem = feedrate_problem(
-        scenario.curve, scenario.robot, scenario.placement, scenario.period, arc=scenario.arc
+        scenario.curve, scenario.robot, scenario.placement, scenario.period, arc=scenario.arc,
+        options=scenario.ik,
     )
     result = optimal_constant_feedrate(problem, scenario.acceleration, scenario.jerk, bounds)
     plan = None
@@ -201,7 +203,8 @@ def joint_path_function(scenario: Scenario) -> PathFunction:
     breaks = arc.s_of_u(np.unique(curve.knots))
 
     def joints(s: np.ndarray) -> Any:
-        return joint_path(curve, scenario.robot, scenario.placement, s, arc=arc)
+        return joint_path(curve, scenario.robot, scenario.placement, s, arc=arc,
+                          options=scenario.ik)
 
     def kappa(s: np.ndarray) -> np.ndarray:
         return np.asarray(curvature(curve, arc.u_of_s(s)))

@@ -19,6 +19,8 @@ from nurbsplan.examples import builtin_curve
 from nurbsplan.io import load_curve
 from nurbsplan.jobs import JobSpec, paper_job
 from nurbsplan.nurbs import NurbsCurve
+from nurbsplan.robot.branch import IkOptions
+from nurbsplan.robot.joint_path import joint_path
 from nurbsplan.robot.model import JointLimits, RobotModel, kr16_2, load_robot
 from nurbsplan.robot.opw import OpwParameters
 from nurbsplan.robot.placement import Placement
@@ -49,6 +51,11 @@ class Scenario:
         Sample period T (s).
     interpolator : str
         ``"exact"`` or ``"taylor"``: how the verified trajectories are interpolated.
+    ik : IkOptions
+        The IK branch, anchored at the path's start: the configuration and the joint angles
+        (including the 2 pi shift of the wrist joints) of the solution at ``s = 0``. Every
+        evaluation of the path uses it, so that two calls never pick different shifts of a
+        joint that starts at +-180 deg.
     """
 
     name: str
@@ -63,6 +70,7 @@ class Scenario:
     normal_acceleration: float | None
     period: float
     interpolator: str = "exact"
+    ik: IkOptions | None = None
 
     @property
     def limits(self) -> JointLimits:
@@ -136,7 +144,7 @@ def scenario_from_job(job: JobSpec) -> Scenario:
         orientation=p.orientation,
     )
     lim = job.limits
-    return Scenario(
+    scenario = Scenario(
         name=job.name,
         curve=curve,
         arc=arc_length(curve),
@@ -150,6 +158,17 @@ def scenario_from_job(job: JobSpec) -> Scenario:
         period=job.planner.sample_time,
         interpolator=job.planner.interpolator,
     )
+    return anchored(scenario)
+
+
+def anchored(scenario: Scenario) -> Scenario:
+    """The scenario with its IK branch fixed by the solution at the path's start."""
+    start = joint_path(
+        scenario.curve, scenario.robot, scenario.placement, np.array([0.0]), arc=scenario.arc,
+        options=scenario.ik,
+    )
+    ik = IkOptions(configuration=start.configuration, seed=tuple(start.q[0]))
+    return replace(scenario, ik=ik)
 
 
 def paper_scenario() -> Scenario:

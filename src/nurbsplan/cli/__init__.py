@@ -73,6 +73,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_ERROR
     try:
         return int(args._run(args))
+    except BrokenPipeError:
+        # The reader of our stdout went away (``nurbsplan ... | head``): not an error of ours.
+        _silence_stdout()
+        return EXIT_OK
     except (NurbsplanError, OSError) as exc:
         if getattr(args, "debug", False):
             raise
@@ -81,6 +85,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"nurbsplan {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _silence_stdout() -> None:
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # stdout is not a real file (tests capture it)
+        pass
 
 
 def _one_line(exc: BaseException) -> str:

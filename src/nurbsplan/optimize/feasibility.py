@@ -40,6 +40,7 @@ from nurbsplan.robot.joint_path import (
     curve_derivatives_s,
     joint_path_from_points,
 )
+from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.model import JointLimits, RobotModel
 
 if TYPE_CHECKING:
@@ -291,6 +292,7 @@ def feedrate_problem(
     period: float = 1e-3,
     arc: ArcLength | None = None,
     nodes: int = 257,
+    options: IkOptions | None = None,
 ) -> FeedrateProblem:
     """Tabulate the joint path of ``curve`` for ``robot`` at ``placement`` once, for many trials.
 
@@ -308,6 +310,9 @@ def feedrate_problem(
         Arc-length table of ``curve`` (computed if not given).
     nodes : int
         First node count of the table (refined until :data:`TABLE_RTOL` holds).
+    options : IkOptions, optional
+        IK branch choice; pass the scenario's anchored options so that every evaluation of
+        the path picks the same branch and the same 2 pi shift of each joint.
 
     Returns
     -------
@@ -336,7 +341,9 @@ def feedrate_problem(
             k = np.searchsorted(s_breaks, s[at])
             u[at] = knots[k] + side[at] * nudge
         c = curve_derivatives_s(curve, u, order=4)
-        path = joint_path_from_points(robot, placement, s, c[0], c[1], c[2], c[3], c[4])
+        path = joint_path_from_points(
+            robot, placement, s, c[0], c[1], c[2], c[3], c[4], options=options
+        )
         return path.q, path.q_s, path.q_ss, path.q_sss
 
     table = tabulate_path(source, arc.length, breaks=s_breaks, nodes=nodes)
