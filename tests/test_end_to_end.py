@@ -23,9 +23,9 @@ from test_report import decode_images, parse_report
 SMALL_JOB = """
 name = "small"
 [path]
-degree = 2
-knots = [0, 0, 0, 0.5, 1, 1, 1]
-control_points_mm = [[0, 0], [30, 20], [60, -20], [90, 0]]
+degree = 3
+knots = [0, 0, 0, 0, 1, 1, 1, 1]
+control_points_mm = [[0, 0], [40, 30], [80, -30], [120, 0]]
 [planner]
 mode = "both"
 optimise_path_limits = false
