@@ -108,7 +108,12 @@ def test_paper_command_in_a_subprocess(tmp_path: Path) -> None:
     # The paper reports F = 89.035 mm/s at an unstated placement; at ours we find it within 1 %.
     assert abs(data["constant"]["feedrate_mm_s"] - 89.035) / 89.035 < 0.01
     assert data["variable"]["time_ratio_to_constant"] <= 0.65
-    assert data["joint_aware"]["machining_time_s"] <= data["constant"]["machining_time_s"]
+    # The (F, A_m, J_m) search within the paper's A_m, J_m cannot beat the F-only optimum here
+    # (the binding A3 jerk is in cruise); it must not be worse than it by more than its mesh.
+    assert data["joint_aware"]["feasible"] is True
+    assert data["joint_aware"]["machining_time_s"] <= data["constant"]["machining_time_s"] * (
+        1 + 1e-4
+    )
     for name in ("report.html", "summary.json", "trajectory_constant.csv",
                  "trajectory_variable.csv", "simulation_constant.csv",
                  "fig2_tracking_constant.png", "fig3_joint_acc_jerk_constant.svg"):

@@ -106,8 +106,8 @@ class PlannerSpec:
     interpolator: str = "exact"
     feedrate_bounds: tuple[float, float] = (0.001, 0.5)
     optimise_path_limits: bool = True
-    acceleration_bounds: tuple[float, float] = (0.05, 5.0)
-    jerk_bounds: tuple[float, float] = (1.0, 200.0)
+    acceleration_bounds: tuple[float, float] | None = None
+    jerk_bounds: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -351,8 +351,13 @@ def _limits(t: Table) -> PathLimitsSpec:
     return spec
 
 
-def _bounds(t: Table, key: str, default: tuple[float, float], scale: float) -> tuple[float, float]:
-    values = t.vector(key, 2, [default[0] / scale, default[1] / scale], positive=True)
+def _bounds(
+    t: Table, key: str, default: tuple[float, float] | None, scale: float
+) -> tuple[float, float] | None:
+    if default is None and not t.has(key):
+        return None
+    fallback = None if default is None else [default[0] / scale, default[1] / scale]
+    values = t.vector(key, 2, fallback, positive=True)
     if not values[0] < values[1]:
         raise t.fail(key, values.tolist(), "[low, high] with 0 < low < high")
     return float(values[0] * scale), float(values[1] * scale)
@@ -364,7 +369,8 @@ def _planner(t: Table) -> PlannerSpec:
         mode=t.string("mode", d.mode, choices=PLANNER_MODES),
         sample_time=t.number("sample_time_s", d.sample_time, positive=True, maximum=0.1),
         interpolator=t.string("interpolator", d.interpolator, choices=INTERPOLATORS),
-        feedrate_bounds=_bounds(t, "feedrate_bounds_mm_s", d.feedrate_bounds, MM),
+        feedrate_bounds=_bounds(t, "feedrate_bounds_mm_s", d.feedrate_bounds, MM)
+        or d.feedrate_bounds,
         optimise_path_limits=t.boolean("optimise_path_limits", d.optimise_path_limits),
         acceleration_bounds=_bounds(t, "acceleration_bounds_mm_s2", d.acceleration_bounds, MM),
         jerk_bounds=_bounds(t, "jerk_bounds_mm_s3", d.jerk_bounds, MM),

@@ -81,6 +81,10 @@ class VerifiedPlan:
         Joint limits (position, velocity, acceleration, jerk) at every sample.
     path_ratio : dict
         Largest ``|v|/F_max``, ``|a|/A_m``, ``|j|/J_m`` over the samples.
+    path_limits : dict
+        The ``feedrate`` (m/s), ``acceleration`` (m/s^2) and ``jerk`` (m/s^3) limits the
+        ratios refer to: the scenario's, or the plan's own A_m and J_m for a plan that chose
+        them (the joint-aware search, within the user's bounds).
     duration : float
         Machining time (s): the law's duration.
     """
@@ -91,6 +95,7 @@ class VerifiedPlan:
     joints: JointTrajectory
     report: LimitReport
     path_ratio: dict[str, float]
+    path_limits: dict[str, float]
     duration: float
 
     @property
@@ -109,8 +114,18 @@ class VerifiedPlan:
         )
 
 
-def verify_law(scenario: Scenario, law: Any, name: str) -> VerifiedPlan:
-    """Sample, interpolate, solve IK and check every limit at every sample (see module doc)."""
+def verify_law(
+    scenario: Scenario,
+    law: Any,
+    name: str,
+    acceleration: float | None = None,
+    jerk: float | None = None,
+) -> VerifiedPlan:
+    """Sample, interpolate, solve IK and check every limit at every sample (see module doc).
+
+    ``acceleration`` and ``jerk`` (m/s^2, m/s^3) replace the scenario's A_m and J_m as the
+    tangential limits to check, for a plan that chose its own within the user's bounds.
+    """
     interpolate = interpolate_taylor if scenario.interpolator == "taylor" else interpolate_exact
     if scenario.interpolator == "taylor":
         cartesian = interpolate(scenario.curve, law, scenario.period)
@@ -125,12 +140,16 @@ def verify_law(scenario: Scenario, law: Any, name: str) -> VerifiedPlan:
         cartesian.period,
     )
     report = check_limits(joints, scenario.limits)
-    path_ratio = {
-        "feedrate": float(np.max(np.abs(cartesian.sd)) / scenario.feedrate_max),
-        "acceleration": float(np.max(np.abs(cartesian.sdd)) / scenario.acceleration),
-        "jerk": float(np.max(np.abs(cartesian.sddd)) / scenario.jerk),
+    path_limits = {
+        "feedrate": scenario.feedrate_max,
+        "acceleration": scenario.acceleration if acceleration is None else float(acceleration),
+        "jerk": scenario.jerk if jerk is None else float(jerk),
     }
-    return VerifiedPlan(name, law, cartesian, joints, report, path_ratio, float(law.duration))
+    values = {"feedrate": cartesian.sd, "acceleration": cartesian.sdd, "jerk": cartesian.sddd}
+    path_ratio = {k: float(np.max(np.abs(values[k])) / path_limits[k]) for k in values}
+    return VerifiedPlan(
+        name, law, cartesian, joints, report, path_ratio, path_limits, float(law.duration)
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -152,10 +171,14 @@ def plan_constant(
     scenario: Scenario,
     feedrate_bounds: tuple[float, float] = (1e-3, 0.5),
     joint_aware: bool = False,
-    acceleration_bounds: tuple[float, float] = (0.05, 5.0),
-    jerk_bounds: tuple[float, float] = (1.0, 200.0),
+    acceleration_bounds: tuple[float, float] | None = None,
+    jerk_bounds: tuple[float, float] | None = None,
 ) -> ConstantOutcome:
     """The paper's pattern search for the time-optimal constant feedrate, then verification.
+
+    With ``joint_aware``, also the (F, A_m, J_m) search within ``acceleration_bounds`` and
+    ``jerk_bounds`` (m/s^2, m/s^3; default: from a tenth of the scenario's A_m and J_m up to
+    them, so that the tangential limits hold).
 
     Raises
     ------
@@ -177,20 +200,23 @@ def plan_constant(
                           scenario.jerk)
         plan = _require(verify_law(scenario, law, "constant"))
     aware, aware_plan = None, None
+    if acceleration_bounds is None:
+        acceleration_bounds = (0.1 * scenario.acceleration, scenario.acceleration)
+    if jerk_bounds is None:
+        jerk_bounds = (0.1 * scenario.jerk, scenario.jerk)
     if joint_aware:
         aware = optimal_feedrate_and_limits(problem, bounds, acceleration_bounds, jerk_bounds)
         if aware.feasible:
             law = plan_scurve(scenario.arc.length, aware.feedrate, aware.acceleration,
                               aware.jerk)
-            aware_plan = _require(verify_law(scenario, law, "joint_aware"), tangential=False)
+            aware_plan = _require(
+                verify_law(scenario, law, "joint_aware", aware.acceleration, aware.jerk)
+            )
     return ConstantOutcome(result, plan, aware, aware_plan, time.perf_counter() - start)
 
 
-def _require(plan: VerifiedPlan, tangential: bool = True) -> VerifiedPlan:
-    ok = plan.report.passed and (
-        not tangential or all(r <= 1 + PATH_LIMIT_RTOL for r in plan.path_ratio.values())
-    )
-    if not ok:
+def _require(plan: VerifiedPlan) -> VerifiedPlan:
+    if not plan.feasible:
         raise InfeasibleError(
             f"the {plan.name} plan failed the independent sample check: {plan.summary()}"
         )
