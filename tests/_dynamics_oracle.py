@@ -79,7 +79,8 @@ def read_chain(path: str) -> Chain:
             tool = (xyz, rot)
             continue
         axis_el = joint.find("axis")
-        joints.append((xyz, rot, _floats(axis_el.get("xyz") if axis_el is not None else None, "1 0 0")))
+        axis = _floats(axis_el.get("xyz") if axis_el is not None else None, "1 0 0")
+        joints.append((xyz, rot, axis))
         bodies.append(links[child.get("link")])
     assert tool is not None
     return Chain(joints, bodies, tool)

@@ -75,3 +75,92 @@ def test_bad_hints() -> None:
         contour_report(result, circle(RADIUS), np.zeros(2))
     with pytest.raises(InvalidInputError, match="workpiece_in_base"):
         contour_report(result, circle(RADIUS), np.zeros(3), np.eye(3))
+
+
+# --- The paper scenario: the star, tracked by Eq. 3 ------------------------------------------
+
+PAPER_FEEDRATE = 0.089035  # m/s, the paper's optimum for the star
+
+
+def star_scenario(period: float):
+    from nurbsplan.examples import star
+    from nurbsplan.interpolate import interpolate_exact
+    from nurbsplan.profile import plan_scurve
+    from nurbsplan.robot.joint_path import joint_trajectory
+    from nurbsplan.robot.model import kr16_2
+    from nurbsplan.robot.placement import paper_placement
+
+    curve = star()
+    arc = arc_length(curve)
+    law = plan_scurve(arc.length, PAPER_FEEDRATE, 0.5, 20.0)
+    placement = paper_placement()
+    cartesian = interpolate_exact(curve, law, period, arc)
+    return curve, arc, placement, joint_trajectory(cartesian, kr16_2(), placement, curve)
+
+
+def first_seconds(traj, seconds: float):
+    from dataclasses import replace
+
+    keep = traj.t <= seconds + 1e-12
+    return replace(
+        traj, t=traj.t[keep], s=traj.s[keep], u=traj.u[keep], q=traj.q[keep],
+        qd=traj.qd[keep], qdd=traj.qdd[keep], qddd=traj.qddd[keep],
+    )
+
+
+def star_contour(period: float, offset_m: float, seconds: float = 3.0, fd: bool = False):
+    from nurbsplan.dynamics import SimulationOptions, simulate
+
+    curve, arc, placement, traj = star_scenario(period)
+    traj = first_seconds(traj, seconds)
+    if fd:
+        from dataclasses import replace
+
+        from nurbsplan.robot.joint_path import finite_difference_derivatives
+
+        qd, qdd, _ = finite_difference_derivatives(traj.q, period)
+        traj = replace(traj, qd=qd, qdd=qdd)
+    options = SimulationOptions(initial_offset=(offset_m, 0.0, 0.0))
+    result = simulate(traj, options=options)
+    report = contour_report(result, curve, traj.u, placement.workpiece_in_base, arc)
+    return result, report
+
+
+def test_star_contour_error_is_first_order_in_the_sample_period() -> None:
+    # Perfect model, no offset: the zero-order hold is the only error source, so the contour
+    # error is O(T). Measured on the first 3 s (which hold the maximum, at the lower-left tip,
+    # u = 0.413): 4.15, 8.30, 16.61, 33.21 um for T = 0.25, 0.5, 1, 2 ms.
+    periods = (2.5e-4, 5e-4, 1e-3, 2e-3)
+    reports = [star_contour(period, 0.0)[1] for period in periods]
+    errors = np.array([r.max_error for r in reports])
+    assert_allclose(errors[1:] / errors[:-1], 2.0, rtol=0.01)
+    assert_allclose(errors[2], 16.6e-6, rtol=0.01)
+    assert all(abs(r.u[r.max_index] - 0.413) < 0.002 for r in reports)
+
+
+def test_star_offset_transient_is_linear_and_ends_by_the_rule() -> None:
+    # Small offsets superpose linearly on the offset-free motion; after the transient rule's
+    # end the offset's share stays below ~1 % of the offset (the rule) and the contour error
+    # is the offset-free one plus at most that share.
+    base = star_contour(1e-3, 0.0)
+    runs = {mm: star_contour(1e-3, mm * 1e-3) for mm in (2.0, 4.0)}
+    after = base[0].t >= runs[2.0][0].transient_end
+    share = {
+        mm: np.linalg.norm(r.tcp - base[0].tcp, axis=1)[after].max() for mm, (r, _) in runs.items()
+    }
+    assert_allclose(share[4.0] / share[2.0], 2.0, rtol=0.02)
+    assert 0.002 < share[2.0] / 2e-3 < 0.012
+    for _, report in runs.values():
+        assert report.max_after_transient <= base[1].max_error + share[4.0] + 1e-9
+        assert report.max_error == pytest.approx(report.error[0])  # the start dominates
+
+
+def test_backward_difference_derivatives_explain_the_papers_error() -> None:
+    # Feeding Eq. 3 with backward-difference qd, qdd (what a controller that only receives q
+    # every 1 ms sees) lags the feedforward by T/2 and T: measured 72.3 um, 4.4x the 16.6 um of
+    # analytic derivatives, near the paper's 67.2 um, at the same tip.
+    _, analytic = star_contour(1e-3, 0.0)
+    _, differenced = star_contour(1e-3, 0.0, fd=True)
+    assert_allclose(differenced.max_error, 72.3e-6, rtol=0.02)
+    assert differenced.max_error > 4 * analytic.max_error
+    assert abs(differenced.u[differenced.max_index] - 0.413) < 0.002

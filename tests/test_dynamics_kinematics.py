@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _dynamics_oracle import flange, read_chain
 from numpy.testing import assert_allclose
 
+from _dynamics_oracle import flange, read_chain
 from nurbsplan.dynamics import dynamics
 from nurbsplan.dynamics.kinematics import check_tool, offset_start, tcp_poses
 from nurbsplan.dynamics.model import default_urdf_path

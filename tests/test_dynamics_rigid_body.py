@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from numpy.testing import assert_allclose
+
 from _dynamics_oracle import gravity as naive_gravity
 from _dynamics_oracle import mass_matrix as naive_mass_matrix
 from _dynamics_oracle import read_chain, scaled, with_point_payload
-from numpy.testing import assert_allclose
-
 from nurbsplan.dynamics import (
     DynamicsModel,
     JointFriction,
@@ -128,10 +128,10 @@ def test_energies_are_consistent() -> None:
     for k in range(3):
         grad = np.array(
             [
-                (potential_energy(dyn, q[k] + h * e) - potential_energy(dyn, q[k] - h * e)) / (2 * h)
+                potential_energy(dyn, q[k] + h * e) - potential_energy(dyn, q[k] - h * e)
                 for e in np.eye(6)
             ]
-        )
+        ) / (2 * h)
         assert_allclose(grad, gravity_torque(dyn, q[k]), rtol=1e-7, atol=1e-6)
 
 

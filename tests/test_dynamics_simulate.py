@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from _dynamics_oracle import energy, read_chain
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
+from _dynamics_oracle import energy, read_chain
 from nurbsplan.dynamics import (
     DynamicsModel,
     JointFriction,
@@ -143,12 +143,12 @@ def test_pd_static_error_under_an_unmodelled_payload() -> None:
     plant = DynamicsModel(payload=payload)
     gains = PidGains(kp=100.0, kv=20.0, ki=0.0)
     hold = motion(8.0, 4e-3, dq=np.zeros(6))
-    result = simulate(hold, plant, DynamicsModel(), SimulationOptions(gains, initial_offset=(0, 0, 0)))
+    options = SimulationOptions(gains, initial_offset=(0, 0, 0))
+    result = simulate(hold, plant, DynamicsModel(), options)
     q_end = result.q[-1]
     ctrl = dynamics()
-    expected = np.linalg.solve(
-        mass_matrix(ctrl, q_end), gravity_torque(dynamics(plant), q_end) - gravity_torque(ctrl, q_end)
-    ) / gains.kp
+    load = gravity_torque(dynamics(plant), q_end) - gravity_torque(ctrl, q_end)
+    expected = np.linalg.solve(mass_matrix(ctrl, q_end), load) / gains.kp
     assert_allclose(result.joint_error[-1], expected, rtol=1e-6, atol=1e-9)
     assert np.abs(expected).max() > 1e-3  # the load is felt
     # With the integral term the same load leaves no static error.

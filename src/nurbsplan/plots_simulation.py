@@ -1,10 +1,11 @@
 """Fig. 2 of the paper: desired and actual TCP paths with two enlarged regions, and the contour
 error against time (edge module: the numerics never import it).
 
-The upper panel shows the desired (time-synchronised) and the actual TCP path in one plane of the
-base frame (mm), with two insets: the start, where the actual TCP begins offset from the desired
-start, and the place of the largest contour error after the initial transient. The lower panel
-plots the contour error (um, logarithmic) against time with the end of the transient marked.
+The upper panels show the desired (time-synchronised) and the actual TCP path in one plane of the
+base frame (mm), and two enlarged regions: the start, where the actual TCP begins offset from the
+desired start, and the place of the largest contour error after the initial transient. The lower
+panel plots the contour and tracking errors (um, logarithmic) against time with the end of the
+transient marked.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 
 from nurbsplan.dynamics.contour import ContourReport  # noqa: E402
 from nurbsplan.dynamics.simulate import SimulationResult  # noqa: E402
@@ -28,20 +30,26 @@ PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 """Base-frame coordinate pairs the path panel can show."""
 
 INSET_MARGIN = 6.0
-"""Half-width of an inset window in multiples of the error it shows (at least 20 um)."""
+"""Half-width of region B in multiples of the error it shows (at least 20 um); region A is
+twice the start offset wide either side."""
 
 
 def _window(ax: Axes, centre: np.ndarray, half: float) -> None:
     ax.set_xlim(centre[0] - half, centre[0] + half)
     ax.set_ylim(centre[1] - half, centre[1] + half)
     ax.set_aspect("equal", adjustable="box")
-    ax.tick_params(labelsize=6)
+    ax.tick_params(labelsize=7)
 
 
 def plot_contour_tracking(
     result: SimulationResult, report: ContourReport, plane: str = "xy", title: str | None = None
 ) -> Figure:
     """Draw Fig. 2 for a simulated motion and its contour report.
+
+    Layout: the path panel (left), the two enlarged regions A (start) and B (largest contour
+    error after the transient; the segment drawn is the contour error, from the actual TCP to
+    its closest curve point) on the right, marked on the path panel, and the contour and
+    tracking errors against time below.
 
     Parameters
     ----------
@@ -56,6 +64,7 @@ def plot_contour_tracking(
     Returns
     -------
     matplotlib.figure.Figure
+        Axes in order: path, region A, region B, errors.
     """
     if plane not in PLANES:
         raise InvalidInputError(f"plane is {plane!r}; expected one of {sorted(PLANES)}")
@@ -67,43 +76,48 @@ def plot_contour_tracking(
     i, j = PLANES[plane]
     desired = result.tcp_desired[:, [i, j]] * 1e3
     actual = result.tcp[:, [i, j]] * 1e3
-    fig, (ax_path, ax_err) = plt.subplots(
-        2, 1, figsize=(7.0, 8.5), gridspec_kw={"height_ratios": [2.2, 1.0]}
+    closest = report.closest[:, [i, j]] * 1e3
+    fig = plt.figure(figsize=(9.0, 8.0))
+    grid = fig.add_gridspec(
+        3, 2, height_ratios=[1.0, 1.0, 0.9], width_ratios=[1.6, 1.0], hspace=0.35, wspace=0.25
     )
+    ax_path = fig.add_subplot(grid[0:2, 0])
+    ax_a, ax_b = fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
+    ax_err = fig.add_subplot(grid[2, :])
     labels = "xyz"
-    ax_path.plot(desired[:, 0], desired[:, 1], "-", color="tab:blue", lw=1.2, label="desired")
-    ax_path.plot(actual[:, 0], actual[:, 1], "--", color="tab:red", lw=1.0, label="actual")
+    for ax in (ax_path, ax_a, ax_b):
+        ax.plot(desired[:, 0], desired[:, 1], "-", color="tab:blue", lw=1.2, label="desired")
+        ax.plot(actual[:, 0], actual[:, 1], "--", color="tab:red", lw=1.0, label="actual")
     ax_path.set_xlabel(f"{labels[i]} (mm)")
     ax_path.set_ylabel(f"{labels[j]} (mm)")
-    ax_path.set_aspect("equal", adjustable="datalim")
-    ax_path.legend(loc="lower left", fontsize=8)
+    ax_path.set_aspect("equal", adjustable="box")
+    ax_path.legend(loc="center", fontsize=8)
 
-    # Place the insets on the side away from the path's centre.
-    lo, hi = desired.min(axis=0), desired.max(axis=0)
-    span = hi - lo
-    ax_path.set_xlim(lo[0] - 0.9 * span[0], hi[0] + 0.9 * span[0])
-    ax_path.set_ylim(lo[1] - 0.1 * span[1], hi[1] + 0.1 * span[1])
     offset_mm = float(np.linalg.norm(actual[0] - desired[0]))
     k = report.max_after_index
-    insets = [
-        ("start", 0, max(INSET_MARGIN * offset_mm / 3.0, 0.02), [0.02, 0.55, 0.3, 0.42]),
+    regions = [
+        ("A", "start", ax_a, 0, max(2.0 * offset_mm, 0.02)),
         (
-            f"max after transient: {report.max_after_transient * 1e6:.2f} um "
-            f"at t = {result.t[k]:.3f} s",
-            k,
-            max(INSET_MARGIN * report.max_after_transient * 1e3, 0.02),
-            [0.68, 0.55, 0.3, 0.42],
+            "B",
+            f"max after transient: {report.max_after_transient * 1e6:.2f} um, "
+            f"t = {result.t[k]:.3f} s",
+            ax_b, k, max(INSET_MARGIN * report.max_after_transient * 1e3, 0.02),
         ),
     ]
-    for label, index, half, bounds in insets:
-        inset = ax_path.inset_axes(bounds)
-        inset.plot(desired[:, 0], desired[:, 1], "-", color="tab:blue", lw=1.2)
-        inset.plot(actual[:, 0], actual[:, 1], "--", color="tab:red", lw=1.0)
-        inset.plot(*actual[index], "o", color="tab:red", ms=3)
-        inset.plot(*desired[index], "o", color="tab:blue", ms=3)
-        _window(inset, actual[index], half)
-        inset.set_title(label, fontsize=7)
-        ax_path.indicate_inset_zoom(inset, edgecolor="0.4")
+    for letter, label, ax, index, half in regions:
+        ax.plot(*actual[index], "o", color="tab:red", ms=4)
+        ax.plot(*zip(actual[index], closest[index], strict=True), "-", color="k", lw=0.8)
+        ax.plot(*closest[index], "s", color="tab:blue", ms=3)
+        _window(ax, actual[index], half)
+        ax.set_title(f"{letter}: {label}", fontsize=8)
+        corner = actual[index] - half
+        ax_path.add_patch(
+            Rectangle(tuple(corner), 2 * half, 2 * half, fill=False, ec="0.3", lw=0.8)
+        )
+        ax_path.annotate(
+            letter, tuple(actual[index] + half), fontsize=9, xytext=(3, 3),
+            textcoords="offset points",
+        )
 
     error_um = np.maximum(report.error * 1e6, 1e-6)
     ax_err.semilogy(result.t, error_um, color="tab:red", lw=1.0, label="contour error")
@@ -117,13 +131,14 @@ def plot_contour_tracking(
         fontsize=7, ha="left", va="top", xytext=(4, 0), textcoords="offset points",
     )
     ax_err.plot(result.t[k], report.max_after_transient * 1e6, "o", color="k", ms=4)
+    ax_err.annotate("B", (result.t[k], report.max_after_transient * 1e6), fontsize=8,
+                    xytext=(4, 4), textcoords="offset points")
     ax_err.set_xlabel("t (s)")
     ax_err.set_ylabel("error (um)")
     ax_err.legend(loc="upper right", fontsize=8)
     ax_err.grid(True, which="both", lw=0.3)
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
     return fig
 
 

@@ -208,7 +208,8 @@ def build_pinocchio_model(spec: DynamicsModel) -> pin.Model:
     """Build the ``pinocchio.Model`` described by ``spec``.
 
     Reads the URDF (``pinocchio.buildModelFromUrdf``, or a copy of
-    :func:`~nurbsplan.robot.model.pinocchio_model` for a ``robot``), multiplies the spatial inertia of link i
+    :func:`~nurbsplan.robot.model.pinocchio_model` for a ``robot``), multiplies the spatial
+    inertia of link i
     by ``mass_scale[i]`` and adds the payload's spatial inertia, moved from the flange frame to
     joint 6 (``Inertia.se3Action``), to link 6.
 

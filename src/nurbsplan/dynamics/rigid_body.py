@@ -59,7 +59,8 @@ def _samples(name: str, values: object) -> tuple[np.ndarray, bool]:
     array = np.atleast_2d(array)
     if array.ndim != 2 or array.shape[1] != N_JOINTS:
         raise InvalidInputError(
-            f"{name} has shape {np.shape(values)}; expected ({N_JOINTS},) or (n, {N_JOINTS})"
+            f"{name} has shape {np.asarray(values).shape}; "
+            f"expected ({N_JOINTS},) or (n, {N_JOINTS})"
         )
     if not np.all(np.isfinite(array)):
         row = int(np.argwhere(~np.isfinite(array))[0, 0])

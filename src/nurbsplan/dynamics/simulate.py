@@ -234,7 +234,8 @@ def _check_friction_stiffness(plant: Dynamics, q0: np.ndarray, h: float, substep
     if friction is None:
         return
     m = mass_matrix(plant, q0)
-    rate = float(np.max(np.linalg.eigvals(np.linalg.solve(m, np.diag(friction.slope_bound()))).real))
+    slope = np.diag(friction.slope_bound())
+    rate = float(np.max(np.linalg.eigvals(np.linalg.solve(m, slope)).real))
     if h * rate > RK4_STABILITY:
         needed = int(np.ceil(substeps * h * rate / RK4_STABILITY))
         raise InvalidInputError(
@@ -300,7 +301,9 @@ def simulate(
               q_d, qd_d, qdd_d, q_hist, v_hist, tau_hist)
     if not (np.all(np.isfinite(q_hist)) and np.all(np.isfinite(v_hist))):
         bad = int(np.argwhere(~np.isfinite(q_hist) | ~np.isfinite(v_hist))[0, 0])
-        raise NurbsplanError(f"closed loop diverged: non-finite state at sample {bad}, t={t[bad]} s")
+        raise NurbsplanError(
+            f"closed loop diverged: non-finite state at sample {bad}, t = {t[bad]} s"
+        )
     saturated = np.zeros((n, N_JOINTS), dtype=bool)
     if options.torque_limits is not None:
         saturated = np.abs(tau_hist) >= options.torque_limits * (1 - 1e-15)
@@ -337,16 +340,20 @@ def _run_loop(
     pm, pd, cm, cd = plant.model, plant.data, ctrl.model, ctrl.data
     h = period / options.substeps
     hh, h6 = 0.5 * h, h / 6.0
-    half_t = 0.5 * period
-    z = z.copy()
+    # Eq. 3's command a = qdd_d + kv (qd_d - qd) + kp (q_d - q) + ki z, with the desired part
+    # summed once for all samples, and z = (T/2) * w where w accumulates e_{j-1} + e_j.
+    feedforward = qdd_d + kv * qd_d + kp * q_d
+    ki_half_t = ki * 0.5 * period
+    w = z / (0.5 * period)
     e_prev = q_d[0] - q
     n = q_d.shape[0]
     for k in range(n):
         e = q_d[k] - q
         if k:
-            z += half_t * (e_prev + e)
+            w += e_prev
+            w += e
         e_prev = e
-        tau = rnea(cm, cd, q, v, qdd_d[k] + kv * (qd_d[k] - v) + kp * e + ki * z)
+        tau = rnea(cm, cd, q, v, feedforward[k] - kv * v - kp * q + ki_half_t * w)
         if ctrl_friction is not None:
             tau = tau + ctrl_friction.torque(v)
         if limits is not None:
