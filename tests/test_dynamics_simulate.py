@@ -185,6 +185,18 @@ def test_inertia_ratio_threshold_predicts_stability(alpha: float, stable: bool) 
     assert (fourth <= third) if stable else (fourth > 3.0 * third)
 
 
+def test_uniform_inertial_scaling_of_plant_and_controller_changes_nothing() -> None:
+    # M, N and g all scale with the inertials; Eq. 3's torque scales with them and ABA divides
+    # the factor out again: the motion is identical to round-off. (So with a perfect model the
+    # estimated KR 16-2 inertials matter only through their distribution over the links.)
+    moving = motion(0.5, 1e-3)
+    nominal = simulate(moving)
+    scaled = DynamicsModel().scaled(2.5)
+    other = simulate(moving, scaled, scaled)
+    assert_allclose(other.q, nominal.q, rtol=0, atol=1e-13)
+    assert_allclose(other.tau, 2.5 * nominal.tau, rtol=1e-12, atol=1e-9)
+
+
 def test_model_mismatch_degrades_tracking() -> None:
     moving = motion(1.5, 1e-3)
     perfect = simulate(moving, options=NO_OFFSET).max_cartesian_error
