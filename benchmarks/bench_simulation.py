@@ -170,6 +170,8 @@ def study() -> None:
         ("perfect model", nominal, nominal),
         ("plant link masses +20 %", nominal.scaled(1.2), nominal),
         ("plant link masses -20 %", nominal.scaled(0.8), nominal),
+        ("controller link masses +20 %", nominal, nominal.scaled(1.2)),
+        ("controller link masses -20 %", nominal, nominal.scaled(0.8)),
         ("unmodelled 10 kg payload", nominal.with_payload(spindle), nominal),
         ("modelled 10 kg payload", nominal.with_payload(spindle), nominal.with_payload(spindle)),
     ]

@@ -164,3 +164,40 @@ def test_backward_difference_derivatives_explain_the_papers_error() -> None:
     assert_allclose(differenced.max_error, 72.3e-6, rtol=0.02)
     assert differenced.max_error > 4 * analytic.max_error
     assert abs(differenced.u[differenced.max_index] - 0.413) < 0.002
+
+
+def test_track_contour_applies_the_placement_tool() -> None:
+    # With a 0.1 m tool the joint trajectory and the simulated TCP must use the same tool: the
+    # contour error stays at the hold-error level (um), not the tool length.
+    from dataclasses import replace
+
+    from nurbsplan.dynamics import SimulationOptions, track_contour
+    from nurbsplan.examples import star
+    from nurbsplan.interpolate import interpolate_exact
+    from nurbsplan.profile import plan_scurve
+    from nurbsplan.robot.joint_path import joint_trajectory
+    from nurbsplan.robot.model import kr16_2
+    from nurbsplan.robot.placement import paper_placement
+
+    tool = np.eye(4)
+    tool[2, 3] = 0.1
+    placement = replace(paper_placement(), tool_in_flange=tool)
+    curve = star()
+    arc = arc_length(curve)
+    law = plan_scurve(arc.length, PAPER_FEEDRATE, 0.5, 20.0)
+    traj = joint_trajectory(interpolate_exact(curve, law, 1e-3, arc), kr16_2(), placement, curve)
+    traj = first_seconds(traj, 1.0)
+    tracking = track_contour(
+        traj, curve, placement, options=SimulationOptions(initial_offset=(0.0, 0.0, 0.0)), arc=arc
+    )
+    assert tracking.contour.max_error < 2e-5
+    assert tracking.simulation.max_cartesian_error < 2e-5
+    assert_allclose(tracking.simulation.tcp_desired, traj_positions(traj, placement), atol=1e-9)
+
+
+def traj_positions(traj, placement) -> np.ndarray:
+    from nurbsplan.robot.model import kr16_2
+    from nurbsplan.robot.opw import opw_forward
+
+    flange = opw_forward(kr16_2().opw, traj.q)
+    return (flange @ placement.tool_in_flange)[:, :3, 3]

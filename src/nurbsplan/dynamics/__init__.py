@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+from nurbsplan.dynamics.contour import ContourReport, ContourTracking, contour_report, track_contour
 from nurbsplan.dynamics.controller import PidGains
 from nurbsplan.dynamics.model import DynamicsModel, JointFriction, Payload, build_pinocchio_model
 from nurbsplan.dynamics.rigid_body import (
@@ -28,6 +29,8 @@ from nurbsplan.dynamics.rigid_body import (
 from nurbsplan.dynamics.simulate import SimulationOptions, SimulationResult, simulate
 
 __all__ = [
+    "ContourReport",
+    "ContourTracking",
     "Dynamics",
     "DynamicsModel",
     "JointFriction",
@@ -36,6 +39,7 @@ __all__ = [
     "SimulationOptions",
     "SimulationResult",
     "build_pinocchio_model",
+    "contour_report",
     "dynamics",
     "forward_dynamics",
     "gravity_torque",
@@ -46,4 +50,5 @@ __all__ = [
     "nonlinear_effects",
     "potential_energy",
     "simulate",
+    "track_contour",
 ]

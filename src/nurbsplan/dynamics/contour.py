@@ -13,12 +13,13 @@ there is no transient.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from nurbsplan.dynamics.simulate import SimulationResult
+from nurbsplan.dynamics.model import DynamicsModel
+from nurbsplan.dynamics.simulate import SimulationOptions, SimulationResult, simulate
 from nurbsplan.errors import InvalidInputError
 
 
@@ -135,3 +136,47 @@ def contour_report(
         max_error=float(error[max_index]), max_index=max_index,
         max_after_transient=float(error[after_index]), max_after_index=after_index,
     )
+
+
+@dataclass(frozen=True, eq=False)
+class ContourTracking:
+    """A simulated contour-following task: the closed-loop motion and its contour report."""
+
+    simulation: SimulationResult
+    contour: ContourReport
+
+
+def track_contour(
+    desired: Any,
+    curve: Any,
+    placement: Any,
+    plant: DynamicsModel | None = None,
+    controller: DynamicsModel | None = None,
+    options: SimulationOptions | None = None,
+    arc: Any = None,
+) -> ContourTracking:
+    """Simulate Eq. 3 tracking ``desired`` and measure the contour error against ``curve``.
+
+    Parameters
+    ----------
+    desired : JointTrajectory
+        Desired joint motion with ``u`` (the projection hints) on the controller's grid.
+    curve : NurbsCurve
+        The tool path in the workpiece frame.
+    placement : Placement
+        Supplies ``workpiece_in_base`` and ``tool_in_flange`` (the latter replaces
+        ``options.tool_in_flange``).
+    plant, controller, options
+        As for :func:`~nurbsplan.dynamics.simulate.simulate`.
+    arc : ArcLength, optional
+        The curve's arc-length table, reused by the projection.
+
+    Returns
+    -------
+    ContourTracking
+    """
+    options = SimulationOptions() if options is None else options
+    options = replace(options, tool_in_flange=np.asarray(placement.tool_in_flange, dtype=float))
+    result = simulate(desired, plant, controller, options)
+    report = contour_report(result, curve, desired.u, placement.workpiece_in_base, arc)
+    return ContourTracking(result, report)
