@@ -13,6 +13,7 @@ from scipy.spatial.transform import Rotation
 from nurbsplan.arclength import arc_length
 from nurbsplan.errors import InvalidInputError, JointLimitError, SingularityError, UnreachableError
 from nurbsplan.examples import circle, star
+from nurbsplan.interpolate import interpolate_exact
 from nurbsplan.profile import plan_scurve
 from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.joint_path import (
@@ -22,6 +23,7 @@ from nurbsplan.robot.joint_path import (
     finite_difference_derivatives,
     joint_path,
     joint_path_from_points,
+    joint_trajectory,
     joint_trajectory_from_samples,
     trajectory_from_path,
 )
@@ -341,3 +343,20 @@ def test_star_trajectory_analytic_and_finite_differences_agree() -> None:
     got = fd[2][3:]
     assert np.all(got >= window.min(axis=0) - slack)
     assert np.all(got <= window.max(axis=0) + slack)
+
+
+def test_joint_trajectory_of_an_exact_interpolation_equals_the_path_route() -> None:
+    """interpolate_exact samples the same law on the same grid: its joint trajectory equals
+    the one built here from the law directly (same IK, same derivatives; the positions agree
+    to the u(s) accuracy, 1e-12 m)."""
+    curve = star()
+    arc = arc_length(curve)
+    profile = plan_scurve(arc.length, 0.089035, 0.5, 20.0)
+    cartesian = interpolate_exact(curve, profile, 1e-3, arc=arc)
+    ours = joint_trajectory(cartesian, ROBOT, paper_placement(), curve)
+    ref, _ = _star_trajectory()
+    assert ours.q.shape == ref.q.shape
+    assert_allclose(ours.t, ref.t, rtol=0, atol=0)
+    for got, want in ((ours.q, ref.q), (ours.qd, ref.qd), (ours.qdd, ref.qdd),
+                      (ours.qddd, ref.qddd)):  # fmt: skip
+        assert_allclose(got, want, rtol=0, atol=1e-9 * max(1.0, np.max(np.abs(want))))

@@ -49,8 +49,8 @@ def _sines(amplitude: np.ndarray, rate: np.ndarray, n: int = 400) -> JointTrajec
 def _naive(trajectory: JointTrajectory, limits: JointLimits, at_rest: bool = True) -> np.ndarray:
     """Worst ratio per quantity and joint, joint by joint: backward differences as
     convolutions with the binomial stencils (1, -1), (1, -2, 1), (1, -3, 3, -1) over q padded
-    with a standstill before the start (the documented stencil), or without the samples whose
-    stencil would reach before the start; the worse of that and the analytic value."""
+    with standstills before the start and after the end (the documented stencil), or only the
+    full stencils inside; the worse of that and the analytic value."""
     q = trajectory.q
     stencils = ([1.0, -1.0], [1.0, -2.0, 1.0], [1.0, -3.0, 3.0, -1.0])
     out = np.zeros((4, 6))
@@ -58,13 +58,13 @@ def _naive(trajectory: JointTrajectory, limits: JointLimits, at_rest: bool = Tru
         mid = 0.5 * (limits.lower[j] + limits.upper[j])
         half = 0.5 * (limits.upper[j] - limits.lower[j])
         out[0, j] = np.max(np.abs(q[:, j] - mid)) / half
-        padded = np.concatenate([np.full(3, q[0, j]), q[:, j]])
+        padded = np.concatenate([np.full(3, q[0, j]), q[:, j], np.full(3, q[-1, j])])
         analytic = (trajectory.qd[:, j], trajectory.qdd[:, j], trajectory.qddd[:, j])
         lims = (limits.velocity[j], limits.acceleration[j], limits.jerk[j])
         for m in range(3):
             fd = np.convolve(padded, stencils[m], mode="valid")[3 - (m + 1) :] / PERIOD ** (m + 1)
             if not at_rest:
-                fd = fd[m + 1 :]
+                fd = fd[m + 1 : len(q)]
             worst = np.max(np.abs(fd))
             if trajectory.derivatives == "analytic":
                 worst = max(worst, np.max(np.abs(analytic[m])))
@@ -75,7 +75,7 @@ def _naive(trajectory: JointTrajectory, limits: JointLimits, at_rest: bool = Tru
 def test_ratios_equal_the_naive_loop_and_locate_the_worst_sample() -> None:
     traj = _sines(AMPLITUDE, np.array([1.0, 2.0, 1.5, 0.7, 3.0, 2.5]))
     # The sines start moving: judge them without a standstill before the start.
-    report = check_limits(traj, LIMITS, start_at_rest=False)
+    report = check_limits(traj, LIMITS, at_rest=False)
     assert_allclose(report.ratio, _naive(traj, LIMITS, at_rest=False), rtol=NAIVE_RTOL)
     assert report.passed and report.violations == ()
     for k in range(4):
@@ -89,7 +89,7 @@ def test_ratios_equal_the_naive_loop_and_locate_the_worst_sample() -> None:
 
 def test_violations_name_joint_sample_and_count() -> None:
     traj = _sines(AMPLITUDE, np.array([1.0, 2.0, 30.0, 0.7, 3.0, 2.5]))
-    report = check_limits(traj, LIMITS, start_at_rest=False)
+    report = check_limits(traj, LIMITS, at_rest=False)
     assert not report.passed
     jerk = [v for v in report.violations if v.quantity == "jerk"]
     assert [v.joint for v in jerk] == [2]
@@ -120,7 +120,7 @@ def test_tolerance_is_relative_slack_on_the_ratio() -> None:
 def test_bare_samples_use_finite_differences_only() -> None:
     traj = _sines(np.full(6, 0.5), np.full(6, 2.0))
     bare = joint_trajectory_from_samples(traj.t, traj.q, start_at_rest=False)
-    report = check_limits(bare, LIMITS, start_at_rest=False)
+    report = check_limits(bare, LIMITS, at_rest=False)
     assert np.all(np.isnan(report.analytic_ratio[1:]))
     assert np.all(report.source[1:] == "finite_difference")
     assert_allclose(report.ratio, _naive(bare, LIMITS, at_rest=False), rtol=NAIVE_RTOL)
@@ -145,3 +145,23 @@ def test_paper_scenario_at_the_papers_feedrate() -> None:
     # The worst is a jerk ratio close to, and below, 1: the paper's optimum is jerk-bound.
     quantity, _ = report.worst
     assert quantity == "jerk" and 0.9 < report.max_ratio < 1.0
+
+
+def test_a_motion_that_does_not_end_at_rest_is_caught_at_the_last_sample() -> None:
+    """Constant velocity to the very end: a controller that then holds q[-1] sees the stop
+    (acceleration v / T) after the last sample; the check reports it there."""
+    t = np.arange(100) * PERIOD
+    q = np.zeros((100, 6))
+    q[:, 0] = 0.5 * t  # 0.5 rad/s, within the velocity limit
+    q[:10, 0] = 0.0
+    q[10:, 0] = 0.5 * (t[10:] - t[10])  # also starts abruptly (a jump in velocity)
+    traj = joint_trajectory_from_samples(t, q)
+    report = check_limits(traj, LIMITS)
+    acceleration = [v for v in report.violations if v.quantity == "acceleration"][0]
+    assert acceleration.joint == 0
+    assert abs(acceleration.value) == pytest.approx(0.5 / PERIOD, rel=1e-9)
+    assert acceleration.first_index == 11 and acceleration.index in (11, 99)
+    assert acceleration.samples == 2
+    assert report.violations[0].samples >= 2  # the start (sample 11) and the end (99)
+    free = check_limits(traj, LIMITS, at_rest=False)
+    assert [v.first_index for v in free.violations if v.quantity == "acceleration"] == [11]

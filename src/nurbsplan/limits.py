@@ -157,11 +157,20 @@ def _ratios(values: list[FloatArray | None], limits: JointLimits) -> list[FloatA
     return out
 
 
+def _fold_tail(values: FloatArray, n: int) -> FloatArray:
+    """Keep the first n rows; row n - 1 takes the largest-magnitude value of rows n - 1 on."""
+    tail = values[n - 1 :]
+    pick = np.argmax(np.abs(tail), axis=0)
+    out = values[:n].copy()
+    out[n - 1] = tail[pick, np.arange(values.shape[1])]
+    return out
+
+
 def check_limits(
     trajectory: JointTrajectory,
     limits: JointLimits,
     tolerance: float = LIMIT_RTOL,
-    start_at_rest: bool = True,
+    at_rest: bool = True,
 ) -> LimitReport:
     """Check every joint at every sample against position, velocity, acceleration, jerk limits.
 
@@ -173,8 +182,11 @@ def check_limits(
     limits : JointLimits
     tolerance : float
         Relative slack, >= 0 (:data:`LIMIT_RTOL`).
-    start_at_rest : bool
-        Passed to :func:`~nurbsplan.robot.joint_path.finite_difference_derivatives`.
+    at_rest : bool
+        The robot stands still at ``q[0]`` before the start and at ``q[-1]`` after the end
+        (every planned rest-to-rest motion): the difference stencils reach into both
+        standstills, and the three stencils that end after the last sample count at the last
+        sample. Otherwise only full stencils inside the trajectory count.
 
     Returns
     -------
@@ -185,7 +197,14 @@ def check_limits(
     q = np.asarray(trajectory.q, dtype=float)
     if q.ndim != 2 or q.shape[1] != 6 or len(q) == 0:
         raise InvalidInputError(f"trajectory.q has shape {q.shape}; expected (n, 6), n >= 1")
-    fd = finite_difference_derivatives(q, trajectory.period, start_at_rest)
+    if at_rest:
+        extended = np.concatenate([q, np.repeat(q[-1:], 3, axis=0)])
+        fd = tuple(
+            _fold_tail(x, len(q))
+            for x in finite_difference_derivatives(extended, trajectory.period, True)
+        )
+    else:
+        fd = finite_difference_derivatives(q, trajectory.period, start_at_rest=False)
     analytic = trajectory.derivatives == "analytic"
     sources = [
         _ratios([q, trajectory.qd, trajectory.qdd, trajectory.qddd] if analytic

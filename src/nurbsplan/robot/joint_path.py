@@ -24,13 +24,13 @@ Joint trajectory: combined with a feedrate law's ``sd, sdd, sddd`` (docs/archite
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nurbsplan.arclength import ArcLength, arc_length
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.interpolate import CartesianTrajectory
 from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.robot.branch import IkOptions, follow_branch
 from nurbsplan.robot.jacobian import cross, joint_screws, rates_along
@@ -283,10 +283,10 @@ def trajectory_from_path(
 
 
 def joint_trajectory(
-    cartesian: Any,
+    cartesian: CartesianTrajectory,
     robot: RobotModel,
     placement: Placement,
-    curve: NurbsCurve | None = None,
+    curve: NurbsCurve,
     options: IkOptions | None = None,
 ) -> JointTrajectory:
     """Joint trajectory of a Cartesian trajectory (IK at every sample, analytic derivatives).
@@ -294,11 +294,11 @@ def joint_trajectory(
     Parameters
     ----------
     cartesian : CartesianTrajectory
-        Uses ``t, s, u, position, sd, sdd, sddd, period`` (and ``curve`` unless given).
+        Uses ``t, s, u, position, sd, sdd, sddd, period``.
     robot : RobotModel
     placement : Placement
-    curve : NurbsCurve, optional
-        The tool path; default ``cartesian.curve``.
+    curve : NurbsCurve
+        The tool path the trajectory was interpolated on.
     options : IkOptions, optional
 
     Returns
@@ -307,12 +307,8 @@ def joint_trajectory(
         ``q`` is the IK of the commanded positions; the derivatives are the path's analytic
         s-derivatives at each sample's ``u`` combined with the law's ``sd, sdd, sddd``.
     """
-    path_curve = curve if curve is not None else getattr(cartesian, "curve", None)
-    if path_curve is None:
-        raise InvalidInputError("curve is missing; expected the tool path of the trajectory")
     u = np.asarray(cartesian.u, dtype=float)
-    derivs = curve_derivatives_s(path_curve, u, order=4)
-    _, c1, c2, c3, c4 = derivs
+    _, c1, c2, c3, c4 = curve_derivatives_s(curve, u, order=4)
     path = joint_path_from_points(
         robot, placement, cartesian.s, cartesian.position, c1, c2, c3, c4, options=options
     )
