@@ -42,6 +42,10 @@ FloatArray = NDArray[np.float64]
 
 #: Largest accepted relative deviation of a sample grid from uniform spacing.
 GRID_RTOL = 1e-9
+#: Samples per block of the Jacobian work: (3, n) temporaries of up to 4096 samples stay below
+#: glibc's mmap threshold (128 KiB) and are recycled instead of mapped and unmapped per
+#: operation, several times faster for long paths (see :data:`~nurbsplan.robot.opw.IK_BLOCK`).
+JOINT_BLOCK = 4096
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,13 +93,20 @@ def joint_rates(
     -------
     tuple of 3 ndarray, each shape (n, 6)
     """
-    screws = joint_screws(params, q)
-    p, p1, p2, p3 = (x.T for x in motion.position)  # component-major (3, n)
-    w, w1, w2 = (x.T for x in motion.omega)
-    twist = np.concatenate([p1 - cross(w, p), w]).T
-    twist_s = np.concatenate([p2 - cross(w1, p) - cross(w, p1), w1]).T
-    twist_ss = np.concatenate([p3 - cross(w2, p) - 2.0 * cross(w1, p1) - cross(w, p2), w2]).T
-    return rates_along(screws, twist, twist_s, twist_ss)
+    n = len(q)
+    out = np.empty((3, n, 6))
+    for start in range(0, n, JOINT_BLOCK):
+        b = slice(start, start + JOINT_BLOCK)
+        screws = joint_screws(params, q[b])
+        p, p1, p2, p3 = (np.ascontiguousarray(x[b].T) for x in motion.position)  # (3, m)
+        w, w1, w2 = (np.ascontiguousarray(x[b].T) for x in motion.omega)
+        twist = np.concatenate([p1 - cross(w, p), w]).T
+        twist_s = np.concatenate([p2 - cross(w1, p) - cross(w, p1), w1]).T
+        twist_ss = np.concatenate(
+            [p3 - cross(w2, p) - 2.0 * cross(w1, p1) - cross(w, p2), w2]
+        ).T
+        out[:, b] = rates_along(screws, twist, twist_s, twist_ss)
+    return out[0], out[1], out[2]
 
 
 def _arc_lengths(s: ArrayLike) -> FloatArray:

@@ -55,11 +55,13 @@ FloatArray = NDArray[np.float64]
 ACOS_SLACK = 1e-12
 #: Largest accepted deviation of a pose's rotation block from orthonormality (max |R^T R - I|).
 ORTHONORMAL_ATOL = 1e-6
+#: Poses solved per block. Temporaries of a few thousand samples stay below glibc's mmap
+#: threshold (128 KiB), so they are recycled from the heap instead of being mapped, faulted in
+#: and unmapped on every numpy operation, which costs up to 4x on large batches.
+IK_BLOCK = 2048
 
 _TWO_PI = 2.0 * np.pi
-_SHOULDERS = np.array([0, 1])
-_ELBOWS = np.array([0, 1])
-_WRIST_FLIP = np.array([0, 1])
+_ARMS = ((0, 0), (0, 1), (1, 0), (1, 1))  # (shoulder, elbow) in slot order 2 h + e
 _SLOTS = np.arange(8)
 #: Configuration flags of the 8 slots (see the module docstring).
 SLOT_FRONT = (_SLOTS >> 1) & 1 == 0
@@ -309,29 +311,40 @@ def _acos(x: FloatArray) -> FloatArray:
 def _theta_solutions(
     params: OpwParameters,
     poses: FloatArray,
-    shoulders: NDArray[np.int_],
-    elbows: NDArray[np.int_],
-    flips: NDArray[np.int_],
+    arms: tuple[tuple[int, int], ...],
+    flips: tuple[int, ...],
 ) -> FloatArray:
-    """[B14] Sec. 3 for every combination of the given shoulder, elbow and wrist choices.
+    """[B14] Sec. 3 for the arm choices ``arms`` = ((shoulder, elbow), ...) and wrist ``flips``.
 
-    Returns theta of shape (n, len(flips) * len(shoulders) * len(elbows), 6) with the index
-    ``(w * len(shoulders) + h) * len(elbows) + e``; NaN rows where the branch does not exist.
-    Angles are not wrapped. Transcendental calls are the cost here, so each is made once per
-    distinct value: the flipped wrist is the unflipped one turned by pi ([B14] Eq. 11).
+    Returns theta of shape (6, len(flips), len(arms), n), joint-major and sample-last so that
+    every operation below runs over contiguous rows; NaN where a branch does not exist. Angles
+    are not wrapped. Transcendental functions are the cost here, so each is evaluated once per
+    distinct value: theta1's cosine and sine come from the wrist centre's coordinates, and the
+    flipped wrist is the unflipped one turned by pi ([B14] Eq. 11).
     """
-    rot = poses[:, :3, :3]
-    centre = poses[:, :3, 3] - params.c4 * rot[:, :, 2]
-    cx, cy, cz = centre[:, 0:1], centre[:, 1:2], centre[:, 2:3]
-    back = shoulders == 1
-    with np.errstate(invalid="ignore"):
-        rho = np.sqrt(cx * cx + cy * cy - params.b * params.b)  # NaN: inside the b-cylinder
+    r = [[np.ascontiguousarray(poses[:, i, j]) for j in range(3)] for i in range(3)]
+    cx = poses[:, 0, 3] - params.c4 * r[0][2]
+    cy = poses[:, 1, 3] - params.c4 * r[1][2]
+    cz = poses[:, 2, 3] - params.c4 * r[2][2]
+    shoulders = sorted({h for h, _ in arms})
+    back = np.array(shoulders)[:, None] == 1
+    b = params.b
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r_sq = cx * cx + cy * cy
+        rho = np.sqrt(r_sq - b * b)  # NaN: wrist centre inside the cylinder of radius |b|
         phi = np.arctan2(cy, cx)
-        if params.b != 0.0:
-            beta = np.arctan2(params.b, rho)
-            theta1 = np.where(back, phi + beta - np.pi, phi - beta)  # (n, ms)
-        else:
-            theta1 = np.where(back, phi - np.pi, phi)
+        beta = np.arctan2(b, rho) if b != 0.0 else 0.0
+        theta1 = np.where(back, phi + beta - np.pi, phi - beta)  # (ms, n)
+        # cos/sin of phi -+ beta from cos(phi) = cx/r, sin(phi) = cy/r, cos(beta) = rho/r,
+        # sin(beta) = b/r; on the joint-1 axis (r = 0) atan2 gives phi = 0.
+        on_axis = r_sq == 0.0
+        inv = np.where(on_axis, 0.0, 1.0 / r_sq)
+        c_front = np.where(on_axis, np.cos(beta), (cx * rho + cy * b) * inv)
+        s_front = np.where(on_axis, -np.sin(beta), (cy * rho - cx * b) * inv)
+        c_back = np.where(on_axis, -np.cos(beta), -(cx * rho - cy * b) * inv)
+        s_back = np.where(on_axis, -np.sin(beta), -(cy * rho + cx * b) * inv)
+        c1_sh = np.where(back, c_back, c_front)
+        s1_sh = np.where(back, s_back, s_front)
         # Horizontal distance from the shoulder (joint-2 axis) to the wrist centre, in the
         # direction the arm faces: nx1 in front, -(nx1 + 2 a1) at the back ([B14] Eq. 6).
         reach = np.where(back, -(rho + params.a1), rho - params.a1)
@@ -341,64 +354,68 @@ def _theta_solutions(
         alpha = np.arctan2(reach, dz)
         gamma = _acos((s_sq + params.c2**2 - k * k) / (2.0 * np.sqrt(s_sq) * params.c2))
         delta = _acos((s_sq - params.c2**2 - k * k) / (2.0 * params.c2 * k))
-    theta1 = np.where(np.isnan(gamma + delta), np.nan, theta1)
-    root = np.where(elbows == 0, 1.0, -1.0)
-    n = len(poses)
-    theta2 = (alpha[:, :, None] - root * gamma[:, :, None]).reshape(n, -1)  # (n, ma)
-    theta3 = (root * delta[:, :, None] - np.arctan2(params.a2, params.c3)).reshape(n, -1)
-    me = len(elbows)
-    c1 = np.repeat(np.cos(theta1), me, axis=1)
-    s1 = np.repeat(np.sin(theta1), me, axis=1)
-    theta1 = np.repeat(theta1, me, axis=1)
+    row = np.array([shoulders.index(h) for h, _ in arms])
+    root = np.array([1.0 if e == 0 else -1.0 for _, e in arms])[:, None]
+    theta1 = np.where(np.isnan(gamma + delta), np.nan, theta1)[row]  # (ma, n)
+    theta2 = alpha[row] - root * gamma[row]
+    theta3 = root * delta[row] - np.arctan2(params.a2, params.c3)
+    c1, s1 = c1_sh[row], s1_sh[row]
     th23 = theta2 + theta3
     c23, s23 = np.cos(th23), np.sin(th23)
     # Rce = Ry(-theta23) Rz(-theta1) R = Rz(theta4) Ry(theta5) Rz(theta6) (ZYZ angles).
-    # m0 = row 0 of Rz(-theta1) R; eij = entries of Rce.
-    r = rot[:, :, :, None]  # r[:, i, j] is (n, 1) for broadcasting against (n, ma)
-    m00 = c1 * r[:, 0, 0] + s1 * r[:, 1, 0]
-    m01 = c1 * r[:, 0, 1] + s1 * r[:, 1, 1]
-    m02 = c1 * r[:, 0, 2] + s1 * r[:, 1, 2]
-    e00 = c23 * m00 - s23 * r[:, 2, 0]
-    e01 = c23 * m01 - s23 * r[:, 2, 1]
-    e02 = c23 * m02 - s23 * r[:, 2, 2]
-    e10 = c1 * r[:, 1, 0] - s1 * r[:, 0, 0]
-    e11 = c1 * r[:, 1, 1] - s1 * r[:, 0, 1]
-    e12 = c1 * r[:, 1, 2] - s1 * r[:, 0, 2]
-    e22 = s23 * m02 + c23 * r[:, 2, 2]
+    # m0j = row 0 of Rz(-theta1) R; eij = entries of Rce.
+    m00 = c1 * r[0][0] + s1 * r[1][0]
+    m01 = c1 * r[0][1] + s1 * r[1][1]
+    m02 = c1 * r[0][2] + s1 * r[1][2]
+    e00 = c23 * m00 - s23 * r[2][0]
+    e01 = c23 * m01 - s23 * r[2][1]
+    e02 = c23 * m02 - s23 * r[2][2]
+    e10 = c1 * r[1][0] - s1 * r[0][0]
+    e11 = c1 * r[1][1] - s1 * r[0][1]
+    e12 = c1 * r[1][2] - s1 * r[0][2]
+    e22 = s23 * m02 + c23 * r[2][2]
     sin5 = np.sqrt(e02 * e02 + e12 * e12)
     singular = sin5 == 0.0
     theta4 = np.where(singular, 0.0, np.arctan2(e12, e02))
     theta5 = np.arctan2(sin5, e22)
     with np.errstate(invalid="ignore", divide="ignore"):
-        c4 = np.where(singular, 1.0, e02 / sin5)
-        s4 = np.where(singular, 0.0, e12 / sin5)
+        inv5 = 1.0 / sin5
+        c4 = np.where(singular, 1.0, e02 * inv5)
+        s4 = np.where(singular, 0.0, e12 * inv5)
     # theta6 from row 1 of Rz(-theta4) Rce = Ry(theta5) Rz(theta6) = (sin6, cos6, 0): unlike
     # the last row of Rce, this stays consistent with theta4 at and near theta5 = 0, so the
     # pose is reproduced to round-off even at the wrist singularity.
     theta6 = np.arctan2(c4 * e10 - s4 * e00, c4 * e11 - s4 * e01)
-    out = np.empty((n, len(flips), theta1.shape[1], 6))
-    flipped = (flips == 1)[None, :, None]
-    out[..., 0] = theta1[:, None]
-    out[..., 1] = theta2[:, None]
-    out[..., 2] = theta3[:, None]
-    out[..., 3] = theta4[:, None] + np.where(flipped, np.pi, 0.0)
-    out[..., 4] = theta5[:, None] * np.where(flipped, -1.0, 1.0)
-    out[..., 5] = theta6[:, None] + np.where(flipped, np.pi, 0.0)
-    return out.reshape(n, -1, 6)
+    out = np.empty((6, len(flips), len(arms), len(cx)))
+    for w, flip in enumerate(flips):
+        out[0, w] = theta1
+        out[1, w] = theta2
+        out[2, w] = theta3
+        if flip:
+            out[3, w] = theta4 + np.pi
+            out[4, w] = -theta5
+            out[5, w] = theta6 + np.pi
+        else:
+            out[3, w] = theta4
+            out[4, w] = theta5
+            out[5, w] = theta6
+    return out
 
 
 def _joints_from_theta(params: OpwParameters, theta: FloatArray) -> FloatArray:
-    """``q = sign_corrections * (theta + offsets)`` wrapped to [-pi, pi), in place in theta.
+    """``q = sign_corrections * (theta + offsets)`` wrapped to [-pi, pi), in place.
 
-    In-place floor arithmetic: np.remainder and fresh temporaries cost several times more.
+    ``theta`` is joint-major, shape (6, ...). In-place floor arithmetic: np.remainder and
+    fresh temporaries cost several times more.
     """
-    theta += params.offsets
-    theta *= params.sign_corrections
-    turns = theta * (1.0 / _TWO_PI)
+    flat = theta.reshape(6, -1)
+    flat += params.offsets[:, None]
+    flat *= params.sign_corrections[:, None]
+    turns = flat * (1.0 / _TWO_PI)
     turns += 0.5
     np.floor(turns, out=turns)
     turns *= _TWO_PI
-    theta -= turns
+    flat -= turns
     return theta
 
 
@@ -418,8 +435,11 @@ def opw_inverse(params: OpwParameters, poses: ArrayLike) -> OpwSolutions:
         per-slot configuration flags. A single pose gives n = 1. Joint limits are not applied.
     """
     array, _ = _pose_batch(poses)
-    theta = _theta_solutions(params, array, _SHOULDERS, _ELBOWS, _WRIST_FLIP)
-    q = _joints_from_theta(params, theta)
+    theta = np.empty((6, 2, 4, len(array)))
+    for start in range(0, len(array), IK_BLOCK):
+        block = slice(start, start + IK_BLOCK)
+        theta[..., block] = _theta_solutions(params, array[block], _ARMS, (0, 1))
+    q = _joints_from_theta(params, theta).reshape(6, 8, -1).transpose(2, 1, 0)
     return OpwSolutions(
         q=q,
         valid=~np.isnan(q[..., 0]),
@@ -439,8 +459,11 @@ def opw_inverse_branch(params: OpwParameters, poses: ArrayLike, slot: int) -> Fl
     """
     config = Configuration.from_slot(slot)
     array, _ = _pose_batch(poses)
-    shoulder = np.array([(slot >> 1) & 1])
-    elbow = np.array([slot & 1])
-    flip = np.array([int(config.wrist_flipped)])
-    theta = _theta_solutions(params, array, shoulder, elbow, flip)
-    return _joints_from_theta(params, theta[:, 0])
+    arm = (((slot >> 1) & 1, slot & 1),)
+    theta = np.empty((6, 1, 1, len(array)))
+    for start in range(0, len(array), IK_BLOCK):
+        block = slice(start, start + IK_BLOCK)
+        theta[..., block] = _theta_solutions(
+            params, array[block], arm, (int(config.wrist_flipped),)
+        )
+    return _joints_from_theta(params, theta)[:, 0, 0].T
