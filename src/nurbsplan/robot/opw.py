@@ -303,9 +303,10 @@ def opw_forward(params: OpwParameters, q: ArrayLike) -> FloatArray:
     return pose[0] if single else pose
 
 
-def _acos(x: FloatArray) -> FloatArray:
-    clipped = np.where(np.abs(x) <= 1.0 + ACOS_SLACK, np.clip(x, -1.0, 1.0), np.nan)
-    return np.arccos(clipped)
+def _clip_cosine(x: FloatArray) -> FloatArray:
+    """``x`` clipped to [-1, 1] within ACOS_SLACK, NaN beyond (no such angle)."""
+    clipped: FloatArray = np.where(np.abs(x) <= 1.0 + ACOS_SLACK, np.clip(x, -1.0, 1.0), np.nan)
+    return clipped
 
 
 def _theta_solutions(
@@ -351,17 +352,29 @@ def _theta_solutions(
         dz = cz - params.c1
         s_sq = reach * reach + dz * dz
         k = params.forearm
+        dist = np.sqrt(s_sq)
         alpha = np.arctan2(reach, dz)
-        gamma = _acos((s_sq + params.c2**2 - k * k) / (2.0 * np.sqrt(s_sq) * params.c2))
-        delta = _acos((s_sq - params.c2**2 - k * k) / (2.0 * params.c2 * k))
+        cos_g = _clip_cosine((s_sq + params.c2**2 - k * k) / (2.0 * dist * params.c2))
+        cos_d = _clip_cosine((s_sq - params.c2**2 - k * k) / (2.0 * params.c2 * k))
+        gamma, delta = np.arccos(cos_g), np.arccos(cos_d)
+        sin_g, sin_d = np.sqrt(1.0 - cos_g * cos_g), np.sqrt(1.0 - cos_d * cos_d)
+        # theta23 = alpha + root (delta - gamma) - psi3: its cosine and sine by angle sums,
+        # from cos/sin of alpha (dz/dist, reach/dist), gamma, delta and psi3 = atan2(a2, c3).
+        cos_a, sin_a = dz / dist, reach / dist
+        cos_dg = cos_d * cos_g + sin_d * sin_g
+        sin_dg = sin_d * cos_g - cos_d * sin_g
     row = np.array([shoulders.index(h) for h, _ in arms])
     root = np.array([1.0 if e == 0 else -1.0 for _, e in arms])[:, None]
+    psi3 = np.arctan2(params.a2, params.c3)
     theta1 = np.where(np.isnan(gamma + delta), np.nan, theta1)[row]  # (ma, n)
     theta2 = alpha[row] - root * gamma[row]
-    theta3 = root * delta[row] - np.arctan2(params.a2, params.c3)
+    theta3 = root * delta[row] - psi3
     c1, s1 = c1_sh[row], s1_sh[row]
-    th23 = theta2 + theta3
-    c23, s23 = np.cos(th23), np.sin(th23)
+    c_x, s_x = cos_dg[row], root * sin_dg[row]
+    c_u = cos_a[row] * c_x - sin_a[row] * s_x
+    s_u = sin_a[row] * c_x + cos_a[row] * s_x
+    c23 = c_u * np.cos(psi3) + s_u * np.sin(psi3)
+    s23 = s_u * np.cos(psi3) - c_u * np.sin(psi3)
     # Rce = Ry(-theta23) Rz(-theta1) R = Rz(theta4) Ry(theta5) Rz(theta6) (ZYZ angles).
     # m0j = row 0 of Rz(-theta1) R; eij = entries of Rce.
     m00 = c1 * r[0][0] + s1 * r[1][0]
@@ -375,13 +388,15 @@ def _theta_solutions(
     e12 = c1 * r[1][2] - s1 * r[0][2]
     e22 = s23 * m02 + c23 * r[2][2]
     sin5 = np.sqrt(e02 * e02 + e12 * e12)
-    singular = sin5 == 0.0
-    theta4 = np.where(singular, 0.0, np.arctan2(e12, e02))
+    theta4 = np.arctan2(e12, e02)
     theta5 = np.arctan2(sin5, e22)
     with np.errstate(invalid="ignore", divide="ignore"):
         inv5 = 1.0 / sin5
-        c4 = np.where(singular, 1.0, e02 * inv5)
-        s4 = np.where(singular, 0.0, e12 * inv5)
+        c4 = e02 * inv5
+        s4 = e12 * inv5
+    singular = sin5 == 0.0
+    if singular.any():  # exactly on the wrist singularity: take theta4 = 0
+        theta4[singular], c4[singular], s4[singular] = 0.0, 1.0, 0.0
     # theta6 from row 1 of Rz(-theta4) Rce = Ry(theta5) Rz(theta6) = (sin6, cos6, 0): unlike
     # the last row of Rce, this stays consistent with theta4 at and near theta5 = 0, so the
     # pose is reproduced to round-off even at the wrist singularity.
