@@ -38,7 +38,7 @@ FloatArray = NDArray[np.float64]
 def cross(a: FloatArray, b: FloatArray) -> FloatArray:
     """Cross product over the *first* axis (length 3): vectors are stored component-major,
     shape (3, n), so that every line below is one contiguous vector operation."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
     out[0] = a[1] * b[2] - a[2] * b[1]
     out[1] = a[2] * b[0] - a[0] * b[2]
     out[2] = a[0] * b[1] - a[1] * b[0]
@@ -231,14 +231,40 @@ def rates_along(
     tuple of 3 ndarray, shape (n, 6)
         ``q', q'', q'''``.
     """
-    q1 = solve_twist(screws, twist)
+    inverse = _block_inverse(screws)
+    q1 = solve_twist(screws, twist, inverse)
     first, state = _first_pass(screws, q1)
-    q2 = solve_twist(screws, twist_1 - first)
-    q3 = solve_twist(screws, twist_2 - _second_pass(screws, state, q2))
+    q2 = solve_twist(screws, twist_1 - first, inverse)
+    q3 = solve_twist(screws, twist_2 - _second_pass(screws, state, q2), inverse)
     return q1, q2, q3
 
 
-def solve_twist(screws: JointScrews, rhs: FloatArray) -> FloatArray:
+@dataclass(frozen=True, eq=False)
+class _BlockInverse:
+    """The rows of the two 3x3 block inverses (Cramer: row i = (c_j x c_k) / det)."""
+
+    arm: tuple[FloatArray, FloatArray, FloatArray]
+    wrist: tuple[FloatArray, FloatArray, FloatArray]
+
+
+def _cramer_rows(cols: list[FloatArray]) -> tuple[FloatArray, FloatArray, FloatArray]:
+    c12 = cross(cols[1], cols[2])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / _dot(cols[0], c12)
+    return c12 * inv, cross(cols[2], cols[0]) * inv, cross(cols[0], cols[1]) * inv
+
+
+def _block_inverse(screws: JointScrews) -> _BlockInverse:
+    c = screws.centre
+    ang = screws.axis
+    # Linear columns of the arm joints about the wrist centre: z_i x (c - p_i).
+    arm = [cross(ang[i], c - screws.point[i]) for i in range(3)]
+    return _BlockInverse(_cramer_rows(arm), _cramer_rows([ang[3], ang[4], ang[5]]))
+
+
+def solve_twist(
+    screws: JointScrews, rhs: FloatArray, inverse: _BlockInverse | None = None
+) -> FloatArray:
     """Solve ``J x = rhs`` for every sample (block-triangular closed form, module docstring).
 
     Parameters
@@ -246,29 +272,22 @@ def solve_twist(screws: JointScrews, rhs: FloatArray) -> FloatArray:
     screws : JointScrews
     rhs : ndarray, shape (n, 6)
         Spatial twists ``[v; w]``.
+    inverse : optional
+        The block inverse of these screws, when solving several right-hand sides.
 
     Returns
     -------
     ndarray, shape (n, 6)
         Joint rates; inf/NaN where J is singular (callers check singularities first).
     """
-    c = screws.centre
+    inv = inverse if inverse is not None else _block_inverse(screws)
     ang = screws.axis
     r = np.ascontiguousarray(np.asarray(rhs, dtype=float).T)  # (6, n)
-    # Linear columns of the arm joints about the wrist centre: z_i x (c - p_i).
-    a = [cross(ang[i], c - screws.point[i]) for i in range(3)]
     x = np.empty((6, r.shape[1]))
-    _cramer(a, r[:3] + cross(r[3:], c), x[:3])
+    target = r[:3] + cross(r[3:], screws.centre)
+    for i in range(3):
+        x[i] = _dot(inv.arm[i], target)
     rest = r[3:] - ang[0] * x[0] - ang[1] * x[1] - ang[2] * x[2]
-    _cramer([ang[3], ang[4], ang[5]], rest, x[3:])
+    for i in range(3):
+        x[3 + i] = _dot(inv.wrist[i], rest)
     return x.T
-
-
-def _cramer(cols: list[FloatArray], b: FloatArray, out: FloatArray) -> None:
-    """Solve ``[c0 c1 c2] x = b`` for (3, n) columns: ``x_i = (c_j x c_k) . b / det``."""
-    c12 = cross(cols[1], cols[2])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / _dot(cols[0], c12)
-        out[0] = _dot(c12, b) * inv
-        out[1] = _dot(cross(cols[2], cols[0]), b) * inv
-        out[2] = _dot(cross(cols[0], cols[1]), b) * inv
