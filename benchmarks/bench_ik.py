@@ -33,7 +33,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from nurbsplan.arclength import arc_length  # noqa: E402
 from nurbsplan.examples import star  # noqa: E402
-from nurbsplan.robot.joint_path import joint_path  # noqa: E402
+from nurbsplan.robot.joint_path import (  # noqa: E402
+    curve_derivatives_s,
+    joint_path,
+    joint_path_from_points,
+)
 from nurbsplan.robot.model import kr16_2  # noqa: E402
 from nurbsplan.robot.opw import opw_forward, opw_inverse, opw_inverse_branch  # noqa: E402
 from nurbsplan.robot.placement import paper_placement  # noqa: E402
@@ -86,7 +90,7 @@ def main() -> None:
     t_ours1 = best(lambda: opw_inverse_branch(opw, poses, 0), args.repeat)
     t_reach = best(lambda: peer.reach(transforms), args.repeat)
     t_batch = best(lambda: peer.batch_inverse(transforms), args.repeat)
-    t_loop = best(lambda: [peer.inverse(pose) for pose in single], max(1, args.repeat // 2))
+    t_loop = best(lambda: [peer.inverse(pose) for pose in single], args.repeat)
 
     def row(name: str, seconds: float) -> None:
         print(f"  {name:<46s} {seconds * 1e3:9.2f} ms  {seconds / n * 1e6:8.3f} us/pose")
@@ -106,9 +110,19 @@ def main() -> None:
 
     curve = star()
     arc = arc_length(curve)
+    placement = paper_placement()
     s = np.linspace(0.0, arc.length, 7000)
-    t_path = best(lambda: joint_path(curve, robot, paper_placement(), s, arc=arc), args.repeat)
-    print(f"joint path of the star, 7000 samples (u(s), IK, q', q'', q'''): {t_path * 1e3:.1f} ms")
+    u = arc.u_of_s(s)
+    derivs = curve_derivatives_s(curve, u, order=4)
+    t_path = best(lambda: joint_path(curve, robot, placement, s, arc=arc), args.repeat)
+    t_u = best(lambda: arc.u_of_s(s), args.repeat)
+    t_c = best(lambda: curve_derivatives_s(curve, u, order=4), args.repeat)
+    t_j = best(lambda: joint_path_from_points(robot, placement, s, *derivs), args.repeat)
+    print("joint path of the star, 7000 samples:")
+    print(f"  joint_path(curve, ...) total                 {t_path * 1e3:9.2f} ms")
+    print(f"    ArcLength.u_of_s                           {t_u * 1e3:9.2f} ms")
+    print(f"    curve_derivatives_s (C and 4 s-derivatives) {t_c * 1e3:8.2f} ms")
+    print(f"    joint_path_from_points (IK, checks, rates) {t_j * 1e3:9.2f} ms")
 
 
 if __name__ == "__main__":
