@@ -35,8 +35,9 @@ ARC_LENGTH_RTOL = 1e-12
 #: Accuracy of ``u_of_s`` in arc length: ``|s(u(s)) - s| <= U_OF_S_ATOL_M`` (1e-9 mm).
 U_OF_S_ATOL_M = 1e-12
 
-#: Gauss-Legendre nodes per piece (exact for polynomials of degree 31).
-GAUSS_NODES = 16
+#: Gauss-Legendre nodes per piece (exact for polynomials of degree 15). More pieces of a
+#: lower-order rule make s(u) and u(s) cheaper than fewer pieces of a higher one.
+GAUSS_NODES = 8
 
 #: Bisection levels allowed per knot span (2**-40 of a span is below double resolution).
 MAX_LEVELS = 40
@@ -77,7 +78,9 @@ def _gauss(
     nodes, weights = rule
     half = 0.5 * (b - a)
     u = (0.5 * (a + b))[:, None] + half[:, None] * nodes
-    return half * (speed(curve, u) @ weights)
+    # Elementwise product and np.sum, not a BLAS dot: np.sum of the 8 weights is exactly 2.0
+    # (the dot gives 2 - 2e-16), so a constant speed integrates without a stray ulp.
+    return half * np.sum(speed(curve, u) * weights, axis=-1)
 
 
 @dataclass(frozen=True, eq=False)
