@@ -171,6 +171,7 @@ def check_limits(
     limits: JointLimits,
     tolerance: float = LIMIT_RTOL,
     at_rest: bool = True,
+    start_at_rest: bool | None = None,
 ) -> LimitReport:
     """Check every joint at every sample against position, velocity, acceleration, jerk limits.
 
@@ -187,6 +188,8 @@ def check_limits(
         (every planned rest-to-rest motion): the difference stencils reach into both
         standstills, and the three stencils that end after the last sample count at the last
         sample. Otherwise only full stencils inside the trajectory count.
+    start_at_rest : bool, optional
+        The first version's name of ``at_rest`` (kept for its callers); overrides it if given.
 
     Returns
     -------
@@ -197,6 +200,8 @@ def check_limits(
     q = np.asarray(trajectory.q, dtype=float)
     if q.ndim != 2 or q.shape[1] != 6 or len(q) == 0:
         raise InvalidInputError(f"trajectory.q has shape {q.shape}; expected (n, 6), n >= 1")
+    if start_at_rest is not None:
+        at_rest = start_at_rest
     if at_rest:
         extended = np.concatenate([q, np.repeat(q[-1:], 3, axis=0)])
         fd = tuple(
