@@ -165,3 +165,12 @@ def test_a_motion_that_does_not_end_at_rest_is_caught_at_the_last_sample() -> No
     assert report.violations[0].samples >= 2  # the start (sample 11) and the end (99)
     free = check_limits(traj, LIMITS, at_rest=False)
     assert [v.first_index for v in free.violations if v.quantity == "acceleration"] == [11]
+
+
+def test_non_finite_trajectories_are_refused() -> None:
+    traj = _sines(AMPLITUDE, np.ones(6), n=10)
+    bad = JointTrajectory(t=traj.t, s=traj.s, u=traj.u, q=traj.q, qd=traj.qd, qdd=traj.qdd,
+                          qddd=np.where(np.arange(10)[:, None] == 4, np.nan, traj.qddd),
+                          period=PERIOD)  # fmt: skip
+    with pytest.raises(InvalidInputError, match=r"trajectory.qddd\[4\]"):
+        check_limits(bad, LIMITS)

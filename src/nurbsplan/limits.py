@@ -144,19 +144,6 @@ class LimitReport:
         )
 
 
-def _ratios(values: list[FloatArray | None], limits: JointLimits) -> list[FloatArray | None]:
-    middle = 0.5 * (limits.lower + limits.upper)
-    half = 0.5 * (limits.upper - limits.lower)
-    scale = (half, limits.velocity, limits.acceleration, limits.jerk)
-    out: list[FloatArray | None] = []
-    for k, value in enumerate(values):
-        if value is None:
-            out.append(None)
-        else:
-            out.append(np.abs(value - middle if k == 0 else value) / scale[k])
-    return out
-
-
 def _fold_tail(values: FloatArray, n: int) -> FloatArray:
     """Keep the first n rows; row n - 1 takes the largest-magnitude value of rows n - 1 on."""
     tail = values[n - 1 :]
@@ -200,6 +187,18 @@ def check_limits(
     q = np.asarray(trajectory.q, dtype=float)
     if q.ndim != 2 or q.shape[1] != 6 or len(q) == 0:
         raise InvalidInputError(f"trajectory.q has shape {q.shape}; expected (n, 6), n >= 1")
+    analytic = trajectory.derivatives == "analytic"
+    named = [("q", q)] + ([("qd", trajectory.qd), ("qdd", trajectory.qdd),
+                           ("qddd", trajectory.qddd)] if analytic else [])  # fmt: skip
+    for name, array in named:
+        if np.isfinite(np.sum(array)):  # fast path: a sum is finite when every term is
+            continue
+        finite = np.all(np.isfinite(array), axis=1)
+        if not np.all(finite):
+            k = int(np.argmin(finite))
+            raise InvalidInputError(
+                f"trajectory.{name}[{k}] is {np.asarray(array)[k]}; expected finite values"
+            )
     if start_at_rest is not None:
         at_rest = start_at_rest
     if at_rest:
@@ -208,26 +207,35 @@ def check_limits(
             _fold_tail(x, len(q))
             for x in finite_difference_derivatives(extended, trajectory.period, True)
         )
+        first_full = (0, 0, 0, 0)
     else:
         fd = finite_difference_derivatives(q, trajectory.period, start_at_rest=False)
-    analytic = trajectory.derivatives == "analytic"
-    sources = [
-        _ratios([q, trajectory.qd, trajectory.qdd, trajectory.qddd] if analytic
-                else [q, None, None, None], limits),
-        _ratios([q, fd[0], fd[1], fd[2]], limits),
+        first_full = (0, 1, 2, 3)  # rows before these have no full stencil (NaN)
+    middle = 0.5 * (limits.lower + limits.upper)
+    scale = np.stack(
+        [0.5 * (limits.upper - limits.lower), limits.velocity, limits.acceleration, limits.jerk]
+    )
+    position = q - middle
+    values: list[list[FloatArray | None]] = [
+        [position] + ([trajectory.qd, trajectory.qdd, trajectory.qddd] if analytic
+                      else [None, None, None]),
+        [None, fd[0], fd[1], fd[2]],
     ]  # fmt: skip
-    values = [[q, trajectory.qd, trajectory.qdd, trajectory.qddd], [q, fd[0], fd[1], fd[2]]]
     shape = (len(QUANTITIES), 6)
     worst = np.full((2,) + shape, np.nan)
     where = np.zeros((2,) + shape, dtype=np.intp)
+    joints = np.arange(6)
     for src in range(2):
         for k in range(len(QUANTITIES)):
-            ratio = sources[src][k]
-            if ratio is None:
+            value = values[src][k]
+            if value is None:
                 continue
-            filled = np.where(np.isnan(ratio), -np.inf, ratio)
-            where[src, k] = np.argmax(filled, axis=0)
-            worst[src, k] = filled[where[src, k], np.arange(6)]
+            start = first_full[k] if src == 1 else 0
+            magnitude = np.abs(value[start:])
+            where[src, k] = np.argmax(magnitude, axis=0) + start
+            worst[src, k] = magnitude[where[src, k] - start, joints] / scale[k]
+    if not analytic:  # the position is not a derivative: it is what the samples say
+        worst[1, 0], where[1, 0], worst[0, 0] = worst[0, 0], where[0, 0], np.nan
     pick = np.where(np.nan_to_num(worst[1], nan=-np.inf) > np.nan_to_num(worst[0], nan=-np.inf),
                     1, 0)  # fmt: skip
     ratio_best = np.where(pick == 1, worst[1], worst[0])
@@ -244,20 +252,21 @@ def check_limits(
                 continue
             over = np.zeros(len(q), dtype=bool)
             for src in range(2):
-                ratio = sources[src][k]
-                if ratio is not None:
-                    over |= ratio[:, j] > bound
+                value = values[src][k]
+                if value is not None:
+                    with np.errstate(invalid="ignore"):
+                        over |= np.abs(value[:, j]) > bound * scale[k, j]
             i = int(index[k, j])
-            picked = values[int(pick[k, j])][k]
-            value = float(np.asarray(picked)[i, j])
             if k == 0:
-                limit = float(limits.upper[j] if value > 0.5 * (limits.lower[j] + limits.upper[j])
-                              else limits.lower[j])  # fmt: skip
+                value_ij = float(q[i, j])
+                limit = float(limits.upper[j] if value_ij > middle[j] else limits.lower[j])
             else:
-                limit = float((limits.velocity, limits.acceleration, limits.jerk)[k - 1][j])
+                picked = values[int(pick[k, j])][k]
+                value_ij = float(np.asarray(picked)[i, j])
+                limit = float(scale[k, j])
             violations.append(
                 Violation(
-                    quantity=quantity, joint=j, ratio=float(ratio_best[k, j]), value=value,
+                    quantity=quantity, joint=j, ratio=float(ratio_best[k, j]), value=value_ij,
                     limit=limit, index=i, t=float(report_t[k, j]), s=float(report_s[k, j]),
                     u=float(report_u[k, j]), source=str(source[k, j]),
                     samples=int(over.sum()), first_index=int(np.argmax(over)),
