@@ -216,11 +216,10 @@ def check_limits(
         [0.5 * (limits.upper - limits.lower), limits.velocity, limits.acceleration, limits.jerk]
     )
     position = q - middle
-    values: list[list[FloatArray | None]] = [
-        [position] + ([trajectory.qd, trajectory.qdd, trajectory.qddd] if analytic
-                      else [None, None, None]),
-        [None, fd[0], fd[1], fd[2]],
-    ]  # fmt: skip
+    analytic_values: list[FloatArray | None] = [position, None, None, None]
+    if analytic:
+        analytic_values[1:] = [trajectory.qd, trajectory.qdd, trajectory.qddd]
+    values: list[list[FloatArray | None]] = [analytic_values, [None, fd[0], fd[1], fd[2]]]
     shape = (len(QUANTITIES), 6)
     worst = np.full((2,) + shape, np.nan)
     where = np.zeros((2,) + shape, dtype=np.intp)
