@@ -1,7 +1,8 @@
 """Robot model: closed-form (OPW) kinematics, the URDF through Pinocchio, placement of the path
 in the robot's base frame, and joint paths and trajectories along a tool path.
 
-Modules: :mod:`~nurbsplan.robot.opw` (OPW forward and inverse kinematics, all 8 solutions),
+Modules: :mod:`~nurbsplan.robot.opw` (OPW forward and inverse kinematics, all 8 solutions;
+its kernel in :mod:`~nurbsplan.robot.opw_solve`),
 :mod:`~nurbsplan.robot.model` (``RobotModel``, ``JointLimits``, the KR 16-2 preset),
 :mod:`~nurbsplan.robot.placement` (workpiece and tool frames, tool orientation),
 :mod:`~nurbsplan.robot.branch` (one continuous IK branch along a path, singularity and limit
