@@ -190,7 +190,7 @@ def study() -> None:
 def figure(stem: str) -> None:
     import matplotlib.pyplot as plt
 
-    from nurbsplan.plots_simulation import plot_contour_tracking, save_figure
+    from nurbsplan.plots.simulation import plot_contour_tracking, save_figure
 
     result, report = contour_case(1e-3, 1.0)
     fig = plot_contour_tracking(

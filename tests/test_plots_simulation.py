@@ -1,4 +1,4 @@
-"""Tests of nurbsplan.plots_simulation (edge module): Fig. 2 is drawn and written as PNG and SVG."""
+"""Tests of nurbsplan.plots.simulation (edge module): Fig. 2 is drawn and written as PNG and SVG."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 from nurbsplan.dynamics.contour import ContourReport
 from nurbsplan.dynamics.simulate import SimulationResult
 from nurbsplan.errors import InvalidInputError
-from nurbsplan.plots_simulation import plot_contour_tracking, save_figure
+from nurbsplan.plots.simulation import plot_contour_tracking, save_figure
 
 
 def fake(n: int = 500) -> tuple[SimulationResult, ContourReport]:

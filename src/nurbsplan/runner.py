@@ -7,7 +7,6 @@ failure or an interruption leaves nothing behind in the output folder.
 
 from __future__ import annotations
 
-import io
 import math
 import time
 from collections.abc import Callable
@@ -301,25 +300,23 @@ def simulation_columns(sim: SimulationOutcome) -> dict[str, np.ndarray]:
 
 
 def _save(out: OutputFolder, fig: Any, stem: str) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120)
-    png = buf.getvalue()
+    from nurbsplan.plots import png_bytes, svg_text
+
+    png = png_bytes(fig)
     out.write_bytes(f"{stem}.png", png)
-    svg = io.StringIO()
-    fig.savefig(svg, format="svg")
-    out.write_text(f"{stem}.svg", svg.getvalue())
+    out.write_text(f"{stem}.svg", svg_text(fig))
     plt.close(fig)
     return png
 
 
 def figures(result: RunResult, out: OutputFolder) -> dict[str, tuple[bytes, str]]:
     """Draw and stage every figure; return ``name -> (png, caption)`` for the report."""
-    from nurbsplan.plots_kinematics import (
+    from nurbsplan.plots.kinematics import (
         plot_feedrate_profile,
         plot_joint_acceleration_jerk,
         plot_joint_velocities,
     )
-    from nurbsplan.plots_simulation import plot_contour_tracking
+    from nurbsplan.plots.simulation import plot_contour_tracking
 
     sc = result.scenario
     made: dict[str, tuple[bytes, str]] = {}
@@ -338,6 +335,17 @@ def figures(result: RunResult, out: OutputFolder) -> dict[str, tuple[bytes, str]
             state, sc.feedrate_max, sc.acceleration, sc.jerk, title=f"{name} plan"),
             f"feedrate_{name}"),
             f"Feedrate, tangential acceleration and jerk ({name} plan)")
+    plans = result.plans()
+    if "variable" in plans and result.variable is not None:
+        from nurbsplan.plots.feedrate import plot_feedrate_along_path
+
+        curves = [(name, p.cartesian.s, p.cartesian.sd) for name, p in plans.items()
+                  if name in ("constant", "variable")]
+        made["feed_along_path"] = (_save(out, plot_feedrate_along_path(
+            curves, result.variable.result.limit_curve, title="feedrate along the path"),
+            "feedrate_along_path"),
+            "Feedrate along the path: variable against constant, under the velocity-limit "
+            "curve")
     for name, sim in result.simulations.items():
         made[f"fig2_{name}"] = (_save(out, plot_contour_tracking(
             sim.result, sim.contour, title=f"{name} plan"), f"fig2_tracking_{name}"),

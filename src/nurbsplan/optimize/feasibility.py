@@ -35,12 +35,12 @@ from nurbsplan.limits import check_limits
 from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.optimize.path_table import JointPathTable, tabulate_path
 from nurbsplan.profile import SCurveProfile, plan_scurve
+from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.joint_path import (
     JointTrajectory,
     curve_derivatives_s,
     joint_path_from_points,
 )
-from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.model import JointLimits, RobotModel
 
 if TYPE_CHECKING:

@@ -10,8 +10,6 @@ transient marked.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import matplotlib
 
 matplotlib.use("Agg")
@@ -25,6 +23,7 @@ from matplotlib.patches import Rectangle  # noqa: E402
 from nurbsplan.dynamics.contour import ContourReport  # noqa: E402
 from nurbsplan.dynamics.simulate import SimulationResult  # noqa: E402
 from nurbsplan.errors import InvalidInputError  # noqa: E402
+from nurbsplan.plots import save_figure  # noqa: E402, F401  (re-exported)
 
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 """Base-frame coordinate pairs the path panel can show."""
@@ -140,12 +139,3 @@ def plot_contour_tracking(
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
-
-
-def save_figure(fig: Figure, stem: str | Path) -> tuple[Path, Path]:
-    """Write ``fig`` as ``stem.png`` (200 dpi) and ``stem.svg``; return both paths."""
-    stem = Path(stem)
-    png, svg = stem.with_suffix(".png"), stem.with_suffix(".svg")
-    fig.savefig(png, dpi=200)
-    fig.savefig(svg)
-    return png, svg

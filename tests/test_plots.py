@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from nurbsplan import InvalidInputError
-from nurbsplan.plots_kinematics import (
+from nurbsplan.plots.kinematics import (
     plot_feedrate_profile,
     plot_joint_acceleration_jerk,
     plot_joint_velocities,

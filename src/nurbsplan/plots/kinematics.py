@@ -25,7 +25,8 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from nurbsplan.errors import InvalidInputError  # noqa: E402
+from nurbsplan.errors import InvalidInputError
+from nurbsplan.plots import save_figure  # noqa: E402
 
 Array = NDArray[np.float64]
 
@@ -78,18 +79,6 @@ class PathMotion(Protocol):
     def a(self) -> Array: ...
     @property
     def j(self) -> Array: ...
-
-
-def save_figure(fig: Figure, path: str | Path) -> tuple[Path, Path]:
-    """Write ``path.png`` (150 dpi) and ``path.svg``; return both paths."""
-    base = Path(path)
-    if base.suffix in (".png", ".svg"):
-        base = base.with_suffix("")
-    base.parent.mkdir(parents=True, exist_ok=True)
-    png, svg = base.with_suffix(".png"), base.with_suffix(".svg")
-    fig.savefig(png, dpi=150)
-    fig.savefig(svg)
-    return png, svg
 
 
 def _check_joint_motion(motion: JointMotion) -> None:
