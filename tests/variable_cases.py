@@ -1,107 +1,15 @@
-"""Test support for tests/test_variable*.py: a stand-in S-curve and analytic joint paths.
+"""Test support for tests/test_variable*.py: analytic joint paths and an independent check.
 
-The stand-in S-curve is the textbook 7-phase jerk-limited profile with arbitrary boundary
-speeds (zero boundary accelerations), written here so the planner's tests do not depend on
-``nurbsplan.profile`` (issue 3); it is itself checked against ruckig in test_variable_law.py.
-The paths are closed-form ``q(s)`` with exact derivatives.
+The paths are closed-form ``q(s)`` with exact derivatives; :func:`independent_check` is a naive
+sample check written without nurbsplan.variable.verify.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from nurbsplan.variable import PathDerivatives, PathFunction, VariableLimits
-
-
-def _change(v0: float, v1: float, acc: float, jerk: float) -> tuple[list[tuple[float, float]], float]:
-    """Phases (jerk, duration) and distance of the fastest v0 -> v1 change (a = 0 at both)."""
-    dv = v1 - v0
-    sign = 1.0 if dv >= 0 else -1.0
-    d = abs(dv)
-    if d == 0.0:
-        return [], 0.0
-    if d >= acc**2 / jerk:
-        tj, ta = acc / jerk, d / acc - acc / jerk
-        phases = [(sign * jerk, tj), (0.0, ta), (-sign * jerk, tj)]
-        t = 2 * tj + ta
-    else:
-        tj = np.sqrt(d / jerk)
-        phases = [(sign * jerk, tj), (-sign * jerk, tj)]
-        t = 2 * tj
-    return phases, 0.5 * (v0 + v1) * t
-
-
-@dataclass(frozen=True)
-class StandInState:
-    t: NDArray[np.float64]
-    s: NDArray[np.float64]
-    v: NDArray[np.float64]
-    a: NDArray[np.float64]
-    j: NDArray[np.float64]
-
-
-@dataclass(frozen=True, eq=False)
-class StandInSCurve:
-    """Piecewise-constant-jerk profile: phase jerks, durations and the state at each start."""
-
-    jerks: NDArray[np.float64]
-    durations: NDArray[np.float64]
-    starts: NDArray[np.float64]
-    s0: NDArray[np.float64]
-    v0: NDArray[np.float64]
-    a0: NDArray[np.float64]
-
-    @property
-    def duration(self) -> float:
-        return float(self.starts[-1] + self.durations[-1])
-
-    def evaluate(self, t: NDArray[np.float64]) -> StandInState:
-        tt = np.asarray(t, dtype=float).ravel()
-        tc = np.clip(tt, 0.0, self.duration)
-        k = np.clip(np.searchsorted(self.starts, tc, side="right") - 1, 0, self.starts.size - 1)
-        tau = tc - self.starts[k]
-        jj, a0, v0, s0 = self.jerks[k], self.a0[k], self.v0[k], self.s0[k]
-        s = s0 + v0 * tau + a0 * tau**2 / 2 + jj * tau**3 / 6
-        v = v0 + a0 * tau + jj * tau**2 / 2
-        a = a0 + jj * tau
-        inside = (tt >= 0) & (tt <= self.duration)
-        return StandInState(tt, s, v, a, np.where(inside, jj, 0.0))
-
-
-def standin_scurve(
-    length: float, feedrate: float, acceleration: float, jerk: float,
-    v_start: float = 0.0, v_end: float = 0.0,
-) -> StandInSCurve:
-    """Fastest profile over ``length`` from ``v_start`` to ``v_end`` under F, A, J."""
-    def dist(vp: float) -> float:
-        return _change(v_start, vp, acceleration, jerk)[1] + _change(vp, v_end, acceleration,
-                                                                      jerk)[1]
-
-    vp = feedrate
-    if dist(feedrate) > length:
-        lo = max(v_start, v_end)
-        if dist(lo) > length * (1 + 1e-12):
-            raise ValueError(f"length {length} too short for {v_start} -> {v_end}")
-        vp = lo if dist(lo) >= length else brentq(lambda v: dist(v) - length, lo, feedrate,
-                                                  xtol=1e-15, rtol=1e-15)
-    up, d_up = _change(v_start, vp, acceleration, jerk)
-    down, d_down = _change(vp, v_end, acceleration, jerk)
-    cruise = max(length - d_up - d_down, 0.0) / vp
-    phases = up + [(0.0, cruise)] + down
-    jerks = np.array([p[0] for p in phases])
-    durs = np.array([p[1] for p in phases])
-    starts = np.concatenate([[0.0], np.cumsum(durs)[:-1]])
-    s0, v0, a0 = [0.0], [v_start], [0.0]
-    for jj, d in phases[:-1]:
-        s0.append(s0[-1] + v0[-1] * d + a0[-1] * d**2 / 2 + jj * d**3 / 6)
-        v0.append(v0[-1] + a0[-1] * d + jj * d**2 / 2)
-        a0.append(a0[-1] + jj * d)
-    return StandInSCurve(jerks, durs, starts, np.array(s0), np.array(v0), np.array(a0))
-
 
 # ---------------------------------------------------------------------------- analytic paths
 

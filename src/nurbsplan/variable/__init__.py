@@ -7,7 +7,7 @@ constant-feedrate S-curve. Method and references: docs/variable-feedrate.md.
 
 from __future__ import annotations
 
-from nurbsplan.variable.law import FeedrateState, SquaredFeedrateSpline, VariableFeedrateLaw
+from nurbsplan.variable.law import SquaredFeedrateSpline, VariableFeedrateLaw
 from nurbsplan.variable.limit_curve import VelocityLimitCurve, velocity_limit_curve
 from nurbsplan.variable.limits import VariableLimits, VariableOptions
 from nurbsplan.variable.path import PathDerivatives, PathFunction, path_from_samples
@@ -15,7 +15,6 @@ from nurbsplan.variable.planner import VariablePlan, plan_variable
 from nurbsplan.variable.verify import SampleCheck, WorstRatio, check_law, sample_times
 
 __all__ = [
-    "FeedrateState",
     "PathDerivatives",
     "PathFunction",
     "SampleCheck",

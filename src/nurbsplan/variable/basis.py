@@ -60,6 +60,19 @@ def clamped_knots(breakpoints: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.concatenate([[b[0]] * DEGREE, b, [b[-1]] * DEGREE])
 
 
+def derivative_coefficients(knots: NDArray[np.float64]) -> sp.csr_array:
+    """Sparse ``D`` mapping the coefficients of the cubic spline to those of its derivative (a
+    quadratic spline on ``knots[1:-1]``): ``c'_i = 3 (c_{i+1} - c_i) / (t_{i+4} - t_{i+1})``.
+
+    A B-spline lies in the convex hull of its coefficients, so bounds on ``D @ c`` bound the
+    derivative everywhere, not only at constraint points.
+    """
+    t = np.asarray(knots, dtype=float)
+    n = t.size - DEGREE - 1
+    d = DEGREE / (t[DEGREE + 1 : n + DEGREE] - t[1:n])
+    return sp.csr_array(sp.diags_array([-d, d], offsets=[0, 1], shape=(n - 1, n), format="csr"))
+
+
 def design_matrix(x: NDArray[np.float64], knots: NDArray[np.float64], order: int) -> sp.csr_array:
     """Sparse matrix ``D`` with ``(D @ c)[k] = d^order/ds^order x(x_k)`` for coefficients ``c``.
 

@@ -38,7 +38,10 @@ CAP_BISECTIONS = 40
 #: Adaptation rounds of a cap's acceleration, jerk and speed against the joint limits.
 CAP_ROUNDS = 24
 #: Factor by which a cap's speed is lowered when lowering its A and J does not help.
-CAP_SPEED_STEP = 0.8
+CAP_SPEED_STEP = 0.85
+#: A cap's A and J may be lowered to this fraction of their values at rest, no further: a cap
+#: that would need more is too long, and a slower, shorter cap leaves the rest to the spline.
+CAP_LIMIT_FLOOR = 0.8
 
 
 def velocity_change(
@@ -188,13 +191,20 @@ def choose_cap(
 ) -> Cap:
     """The fastest cap (start or end) that holds every limit on its fine samples.
 
-    Starts from the tangential limits ``A_m``, ``J_m`` and the kinematic speed bound; while a
-    joint limit fails, lowers the cap's jerk (joint jerk), acceleration (joint acceleration)
-    or speed (anything else, or when A and J alone do not help).
+    Starts from the tangential limits ``A_m``, ``J_m``, lowered to what the joints allow at rest
+    (``|q'_i| sdd <= A_i``, ``|q'_i| sddd <= J_i`` at the path's end point, with the margin),
+    and the kinematic speed bound; while a joint limit fails, lowers the cap's jerk (joint
+    jerk) or acceleration (joint acceleration) down to ``CAP_LIMIT_FLOOR`` of those values,
+    and otherwise its speed.
     """
-    acc, jerk = limits.acceleration, limits.jerk
-    speed = kinematic_cap_speed(s_grid, limit, path.length, acc, jerk, at_start, segment, v_max)
     m = options.margin
+    end = path.evaluate(np.array([0.0 if at_start else path.length]))
+    q1 = np.abs(end.q_s[0])
+    with np.errstate(divide="ignore"):
+        acc = float(min(limits.acceleration, np.min(m * limits.joint_acceleration / q1)))
+        jerk = float(min(limits.jerk, np.min(m * limits.joint_jerk / q1)))
+    acc_floor, jerk_floor = CAP_LIMIT_FLOOR * acc, CAP_LIMIT_FLOOR * jerk
+    speed = kinematic_cap_speed(s_grid, limit, path.length, acc, jerk, at_start, segment, v_max)
     worst = np.inf
     for _ in range(CAP_ROUNDS):
         if speed < options.min_feedrate:
@@ -213,9 +223,9 @@ def choose_cap(
         name = max(joint, key=lambda k: joint[k])
         ratio = max(joint[name], r["chord_error"], r["normal_acceleration"])
         factor = float(np.clip(m / ratio, 0.5, 0.97))
-        if name == "joint_jerk" and jerk > 1e-3 * limits.jerk:
+        if name == "joint_jerk" and jerk * factor >= jerk_floor:
             jerk *= factor
-        elif name == "joint_acceleration" and acc > 1e-3 * limits.acceleration:
+        elif name == "joint_acceleration" and acc * factor >= acc_floor:
             acc *= factor
         else:
             speed *= CAP_SPEED_STEP

@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline
 
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.profile import ProfileState
 from nurbsplan.variable.basis import DEGREE
 from nurbsplan.variable.verify import LawLike
 
@@ -33,18 +34,6 @@ GAUSS_NODES = 8
 NEWTON_STEPS = 4
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(GAUSS_NODES)
-
-
-@dataclass(frozen=True, eq=False)
-class FeedrateState:
-    """Path state at times ``t``: arc length (m), speed (m/s), acceleration (m/s^2), jerk
-    (m/s^3), each shape (n,). Same fields as :class:`nurbsplan.profile.ProfileState`."""
-
-    t: NDArray[np.float64]
-    s: NDArray[np.float64]
-    v: NDArray[np.float64]
-    a: NDArray[np.float64]
-    j: NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,7 +107,7 @@ class SquaredFeedrateSpline:
                     self._s_table.size - 2)
         return self._t_table[j] + self._integral(self._s_table[j], ss)
 
-    def evaluate(self, t: ArrayLike) -> FeedrateState:
+    def evaluate(self, t: ArrayLike) -> ProfileState:
         """State at times ``t`` (s) from the start of the piece; ``s`` is measured from the
         piece's start. Times outside ``[0, duration]`` are clipped."""
         tt = np.asarray(t, dtype=float).ravel()
@@ -133,7 +122,7 @@ class SquaredFeedrateSpline:
             s = np.clip(s - resid * np.sqrt(self.x(s)), lo, hi)
         x0, x1, x2 = self.x(s), self.x(s, 1), self.x(s, 2)
         v = np.sqrt(np.maximum(x0, 0.0))
-        return FeedrateState(tt, s - self.s_start, v, 0.5 * x1, 0.5 * v * x2)
+        return ProfileState(tt, s - self.s_start, v, 0.5 * x1, 0.5 * v * x2)
 
 
 @dataclass(frozen=True, eq=False)
@@ -178,7 +167,7 @@ class VariableFeedrateLaw:
                 return p.law
         return None
 
-    def evaluate(self, t: ArrayLike) -> FeedrateState:
+    def evaluate(self, t: ArrayLike) -> ProfileState:
         """Arc length (m), speed, acceleration and jerk at times ``t`` (s), shape (n,).
 
         Before ``t = 0`` the path is at rest at 0, after :attr:`duration` at rest at
@@ -199,4 +188,4 @@ class VariableFeedrateLaw:
             v[sel] = st.v
             a[sel] = st.a
             j[sel] = st.j
-        return FeedrateState(tt, np.clip(s, 0.0, self.length), v, a, j)
+        return ProfileState(tt, np.clip(s, 0.0, self.length), v, a, j)

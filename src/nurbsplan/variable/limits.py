@@ -170,7 +170,7 @@ class VariableOptions:
 
     period: float = 1e-3
     margin: float = 0.995
-    trust_growth: tuple[float, ...] = (1.3, 1.15, 1.06, 1.02)
+    trust_growth: tuple[float, ...] = (1.5, 1.1, 1.02)
     knot_time: float = 5e-3
     knot_min: float = 1e-4
     knot_max: float = 5e-3

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nurbsplan.errors import InfeasibleError, NurbsplanError
-from nurbsplan.variable.law import FeedrateState
+from nurbsplan.profile import ProfileState
 from nurbsplan.variable.limit_curve import chord_speed_bound
 from nurbsplan.variable.limits import VariableLimits
 from nurbsplan.variable.path import PathFunction
@@ -71,7 +71,7 @@ class ConstantAccelerationLaw:
         """Total time (s): ``sum 2 ds / (sd_i + sd_i+1)``."""
         return float(np.sum(self._steps[1]))
 
-    def evaluate(self, t: ArrayLike) -> FeedrateState:
+    def evaluate(self, t: ArrayLike) -> ProfileState:
         """State at times ``t`` (s); the jerk is zero inside the intervals (the jumps of the
         acceleration at the grid points show in the finite differences of the check)."""
         tt = np.asarray(t, dtype=float).ravel()
@@ -83,7 +83,7 @@ class ConstantAccelerationLaw:
         v = self.sd[k] + acc[k] * tau
         s = self.s[k] + self.sd[k] * tau + 0.5 * acc[k] * tau**2
         a = np.where((tt >= 0) & (tt <= starts[-1]), acc[k], 0.0)
-        return FeedrateState(tt, np.minimum(s, self.s[-1]), np.maximum(v, 0.0), a,
+        return ProfileState(tt, np.minimum(s, self.s[-1]), np.maximum(v, 0.0), a,
                              np.zeros(tt.size))
 
 
@@ -110,9 +110,9 @@ class LowerBound:
 
 
 def _augmented_path(path: PathFunction, grid: NDArray[np.float64]) -> Any:
-    ta = _toppra()
+    base: Any = _toppra().interpolator.AbstractGeometricPath
 
-    class _Augmented(ta.interpolator.AbstractGeometricPath):  # type: ignore[misc]
+    class _Augmented(base):
         """p(s) = (q(s), s) for toppra."""
 
         def __call__(self, ss: Any, order: int = 0) -> NDArray[np.float64]:

@@ -37,22 +37,23 @@ from nurbsplan.variable.verify import SampleCheck, WorstRatio, check_law
 
 #: A limit counts as binding when its worst sample ratio reaches this value.
 BINDING_RATIO = 0.98
+#: Caps end at most at this fraction of the velocity-limit curve (near the curve the joint
+#: acceleration and jerk budgets are used up by the speed alone and the spline could not brake).
+CAP_LIMIT_FRACTION = 0.9
 #: Factor on the cap speeds when the LP between them is infeasible.
-CAP_RETRY_FACTOR = 0.7
+CAP_RETRY_FACTOR = 0.85
 #: Attempts at lowering the cap speeds before the plan is declared infeasible.
-CAP_RETRIES = 5
+CAP_RETRIES = 8
+#: Caps closer than this fraction of the path length meet: the plan is a single S-curve peak.
+CAPS_MEET_RTOL = 1e-9
 #: Neighbourhood (in knot spacings) around a failing sample whose margin a repair tightens.
 REPAIR_SPREAD = 2.0
 
 
 def default_segment_planner() -> SegmentPlanner:
     """:func:`nurbsplan.profile.plan_scurve`, imported when first needed."""
-    try:
-        from nurbsplan.profile import plan_scurve
-    except ImportError as exc:  # pragma: no cover - depends on the profile module landing
-        raise InfeasibleError(
-            "nurbsplan.profile.plan_scurve is not available; pass segment_planner="
-        ) from exc
+    from nurbsplan.profile import plan_scurve
+
     return plan_scurve
 
 
@@ -233,18 +234,19 @@ def plan_variable(
     s_grid = _grid(path, opts.grid_points)
     curve = velocity_limit_curve(path.evaluate(s_grid), limits, opts.period)
     hard_fn, cruise_fn = _bounds(limits, opts)
-    cruise_grid = np.minimum.reduce([
-        curve.hard, np.sqrt(opts.margin) * curve.joint_acceleration.min(axis=1),
-        np.cbrt(opts.margin) * curve.joint_jerk.min(axis=1)])
+    joint_cruise = np.minimum(np.sqrt(opts.margin) * curve.joint_acceleration.min(axis=1),
+                              np.cbrt(opts.margin) * curve.joint_jerk.min(axis=1))
+    cap_curve = np.minimum(curve.hard, CAP_LIMIT_FRACTION * joint_cruise)
+    _require_min_feedrate(curve, opts)
     L = path.length
     solves, repairs = 0, 0
     history: list[float] = []
     v_cap = np.inf
     extra = np.empty(0)
     for _attempt in range(CAP_RETRIES + 1):
-        c0 = choose_cap(path, limits, opts, s_grid, cruise_grid, segment, True, v_cap)
-        c1 = choose_cap(path, limits, opts, s_grid, cruise_grid, segment, False, v_cap)
-        if c0.length + c1.length >= L:
+        c0 = choose_cap(path, limits, opts, s_grid, cap_curve, segment, True, v_cap)
+        c1 = choose_cap(path, limits, opts, s_grid, cap_curve, segment, False, v_cap)
+        if c0.length + c1.length >= L * (1.0 - CAPS_MEET_RTOL):
             vp = peak_speed(L, c0.acceleration, c0.jerk, c1.acceleration, c1.jerk)
             d0, law0 = make_cap(segment, vp, c0.acceleration, c0.jerk, True)
             d1, law1 = make_cap(segment, vp, c1.acceleration, c1.jerk, False)
@@ -295,6 +297,24 @@ def plan_variable(
         f"s = {float(curve.s[np.argmin(curve.limit)]) * 1e3:.4g} mm "
         f"({curve.binding(int(np.argmin(curve.limit)))})"
     )
+
+
+def _require_min_feedrate(curve: VelocityLimitCurve, opts: VariableOptions) -> None:
+    """Raise if a speed bound that holds whatever sdd, sddd are falls below ``min_feedrate``
+    inside the path: no plan can pass there without (nearly) stopping."""
+    hard = curve.hard
+    inside = np.arange(hard.size)[1:-1]
+    if inside.size == 0:
+        return
+    k = int(inside[np.argmin(hard[inside])])
+    if hard[k] < opts.min_feedrate:
+        name, joint = curve.binding(k)
+        which = name if joint is None else f"{name} of joint {joint + 1}"
+        raise InfeasibleError(
+            f"the velocity-limit curve drops to {hard[k] * 1e3:.4g} mm/s at s = "
+            f"{curve.s[k] * 1e3:.4g} mm ({which}); expected at least min_feedrate = "
+            f"{opts.min_feedrate * 1e3:.4g} mm/s"
+        )
 
 
 def u_best_at(prog: Programme, u_old: NDArray, spline: SquaredFeedrateSpline) -> NDArray:
