@@ -14,7 +14,9 @@ from nurbsplan.variable import PathDerivatives, PathFunction, VariableLimits
 # ---------------------------------------------------------------------------- analytic paths
 
 
-def line_path(length: float, direction: NDArray[np.float64], q0: NDArray | None = None) -> PathFunction:
+def line_path(
+    length: float, direction: NDArray[np.float64], q0: NDArray | None = None
+) -> PathFunction:
     """q(s) = q0 + direction * s: a straight line in joint space (q'' = q''' = 0)."""
     d = np.asarray(direction, dtype=float)
     base = np.zeros(d.size) if q0 is None else np.asarray(q0, dtype=float)

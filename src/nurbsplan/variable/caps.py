@@ -231,8 +231,8 @@ def choose_cap(
             speed *= CAP_SPEED_STEP
         speed = min(speed, kinematic_cap_speed(s_grid, limit, path.length, acc, jerk, at_start,
                                                segment, speed))
-    end = "start" if at_start else "end"
+    side = "start" if at_start else "end"
     raise InfeasibleError(
-        f"no S-curve from rest at the path's {end} holds the limits: last try at "
+        f"no S-curve from rest at the path's {side} holds the limits: last try at "
         f"{speed * 1e3:.4g} mm/s, A {acc:.4g} m/s^2, J {jerk:.4g} m/s^3, worst ratio {worst:.4g}"
     )

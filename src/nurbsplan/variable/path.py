@@ -102,13 +102,14 @@ class PathFunction:
         """Evaluate the path at arc lengths ``s`` (shape (n,), m), clipped to ``[0, L]``."""
         ss = np.clip(np.asarray(s, dtype=float).ravel(), 0.0, self.length)
         jp = self.joints(ss)
-        arrays = []
+        arrays: list[NDArray[np.float64]] = []
         for name in ("q", "q_s", "q_ss", "q_sss"):
             a = np.asarray(getattr(jp, name), dtype=float)
-            if a.ndim != 2 or a.shape[0] != ss.size:
+            expected = str(arrays[0].shape) if arrays else f"({ss.size}, m)"
+            if a.ndim != 2 or a.shape[0] != ss.size or (arrays and a.shape != arrays[0].shape):
                 raise InvalidInputError(
                     f"path returned {name} of shape {a.shape} for {ss.size} arc lengths; "
-                    f"expected ({ss.size}, m)"
+                    f"expected {expected}"
                 )
             if not np.all(np.isfinite(a)):
                 bad = int(np.argwhere(~np.isfinite(a))[0, 0])
