@@ -168,11 +168,12 @@ class VariableFeedrateLaw:
         return None
 
     def evaluate(self, t: ArrayLike) -> ProfileState:
-        """Arc length (m), speed, acceleration and jerk at times ``t`` (s), shape (n,).
+        """Arc length (m), speed, acceleration and jerk at times ``t`` (s), shaped like ``t``.
 
         Before ``t = 0`` the path is at rest at 0, after :attr:`duration` at rest at
         :attr:`length`.
         """
+        shape = np.shape(t)
         tt = np.asarray(t, dtype=float).ravel()
         s = np.where(tt <= 0.0, 0.0, self.length)
         v, a, j = np.zeros(tt.size), np.zeros(tt.size), np.zeros(tt.size)
@@ -188,4 +189,5 @@ class VariableFeedrateLaw:
             v[sel] = st.v
             a[sel] = st.a
             j[sel] = st.j
-        return ProfileState(tt, np.clip(s, 0.0, self.length), v, a, j)
+        return ProfileState(*(np.reshape(x, shape) for x in
+                              (tt, np.clip(s, 0.0, self.length), v, a, j)))

@@ -74,6 +74,7 @@ class ConstantAccelerationLaw:
     def evaluate(self, t: ArrayLike) -> ProfileState:
         """State at times ``t`` (s); the jerk is zero inside the intervals (the jumps of the
         acceleration at the grid points show in the finite differences of the check)."""
+        shape = np.shape(t)
         tt = np.asarray(t, dtype=float).ravel()
         _, dt, acc = self._steps
         starts = np.concatenate([[0.0], np.cumsum(dt)])
@@ -83,8 +84,8 @@ class ConstantAccelerationLaw:
         v = self.sd[k] + acc[k] * tau
         s = self.s[k] + self.sd[k] * tau + 0.5 * acc[k] * tau**2
         a = np.where((tt >= 0) & (tt <= starts[-1]), acc[k], 0.0)
-        return ProfileState(tt, np.minimum(s, self.s[-1]), np.maximum(v, 0.0), a,
-                             np.zeros(tt.size))
+        out = (tt, np.minimum(s, self.s[-1]), np.maximum(v, 0.0), a, np.zeros(tt.size))
+        return ProfileState(*(np.reshape(x, shape) for x in out))
 
 
 @dataclass(frozen=True, eq=False)

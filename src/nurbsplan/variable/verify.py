@@ -5,7 +5,9 @@ docs/architecture.md) the law gives ``s, sd, sdd, sddd``; the path gives ``q, q'
 ``s``; the chain rule gives the joint velocity, acceleration and jerk. Like
 :func:`nurbsplan.limits.check_limits`, the check also takes the backward finite differences of
 the sampled ``q`` (what a controller fed at ``1/T`` sees; the robot rests before ``t = 0`` and
-after the end) and keeps the worse of the two. Every ratio is ``|value| / limit``.
+after the end) and keeps the worse of the two. It works on any joint path (no robot model, no
+position range); on a robot, :func:`nurbsplan.limits.check_limits` of the interpolated
+trajectory is the end-to-end check (benchmarks/bench_variable.py, tests/test_variable_star.py). Every ratio is ``|value| / limit``.
 """
 
 from __future__ import annotations
@@ -201,12 +203,18 @@ class SampleCheck:
 
 
 def _finite_differences(q: NDArray, period: float) -> tuple[NDArray, NDArray, NDArray]:
-    """Backward differences of samples (n, m), padded with rest before the first sample."""
-    padded = np.concatenate([np.repeat(q[:1], 3, axis=0), q], axis=0)
-    d1 = np.diff(padded, n=1, axis=0)[2:] / period
-    d2 = np.diff(padded, n=2, axis=0)[1:] / period**2
-    d3 = np.diff(padded, n=3, axis=0) / period**3
-    return d1, d2, d3
+    """Backward differences of samples (n, m) with the robot at rest before the first and after
+    the last sample (as :func:`nurbsplan.limits.check_limits` with ``at_rest=True``): the
+    stencils that end after the last sample count at the last sample."""
+    n = q.shape[0]
+    padded = np.concatenate([np.repeat(q[:1], 3, axis=0), q, np.repeat(q[-1:], 3, axis=0)])
+    out = []
+    for order in (1, 2, 3):
+        d = np.diff(padded, n=order, axis=0)[3 - order :] / period**order
+        body = d[:n].copy()
+        body[-1] = np.max(np.abs(d[n - 1 :]), axis=0)
+        out.append(body)
+    return out[0], out[1], out[2]
 
 
 def check_law(

@@ -1,0 +1,114 @@
+"""The planner on a robot: a NURBS tool path at a placement, and the end-to-end check.
+
+:func:`robot_path` turns ``(curve, robot, placement)`` into the planner's path function: the
+joint path is :func:`nurbsplan.robot.joint_path.joint_path` evaluated wherever the planner asks
+(closed-form IK plus analytic Jacobian derivatives, no table), the curvature is
+:func:`nurbsplan.arclength.curvature`, and the breaks are the arc lengths of the curve's interior
+knots (a cubic NURBS is only C2 there, so ``q'''`` jumps).
+
+:func:`check_on_robot` is the independent final word shared with the constant-feedrate plan:
+exact interpolation of the law at the sample period (:func:`nurbsplan.interpolate.
+interpolate_exact`), IK at every sample (:func:`nurbsplan.robot.joint_path.joint_trajectory`)
+and :func:`nurbsplan.limits.check_limits` (position range, velocity, acceleration, jerk; the
+analytic derivatives and the finite differences of the sampled ``q``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nurbsplan.arclength import ArcLength, arc_length, curvature
+from nurbsplan.interpolate import interpolate_exact
+from nurbsplan.limits import LIMIT_RTOL, LimitReport, check_limits
+from nurbsplan.nurbs import NurbsCurve
+from nurbsplan.robot.joint_path import JointTrajectory, joint_path, joint_trajectory
+from nurbsplan.robot.model import JointLimits, RobotModel
+from nurbsplan.robot.placement import Placement
+from nurbsplan.variable.limits import VariableLimits
+from nurbsplan.variable.path import JointPathLike, PathFunction
+from nurbsplan.variable.verify import LawLike
+
+
+def robot_path(
+    curve: NurbsCurve, robot: RobotModel, placement: Placement, arc: ArcLength | None = None
+) -> PathFunction:
+    """The joint path of ``curve`` on ``robot`` at ``placement`` as a :class:`PathFunction`.
+
+    Parameters
+    ----------
+    curve : NurbsCurve
+        Tool path (m, workpiece frame).
+    robot : RobotModel
+        Kinematics (the limits are passed separately, see :func:`robot_limits`).
+    placement : Placement
+        Workpiece and tool frames.
+    arc : ArcLength, optional
+        The curve's arc-length table (built if not given).
+    """
+    table = arc if arc is not None else arc_length(curve)
+    knots = np.asarray(curve.breakpoints, dtype=float)[1:-1]
+    breaks = np.asarray(table.s_of_u(knots), dtype=float) if knots.size else np.empty(0)
+
+    def joints(s: NDArray[np.float64]) -> JointPathLike:
+        return joint_path(curve, robot, placement, s, arc=table)
+
+    def kappa(s: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray(curvature(curve, table.u_of_s(s)), dtype=float)
+
+    return PathFunction(float(table.length), joints, kappa, breaks)
+
+
+def robot_limits(
+    joint: JointLimits,
+    feedrate: float,
+    acceleration: float,
+    jerk: float,
+    chord_error: float | None = None,
+    normal_acceleration: float | None = None,
+) -> VariableLimits:
+    """:class:`VariableLimits` from a robot's joint limits and the tool-path limits (SI).
+
+    The position range is not a planner limit (the joint path already lies inside it, or
+    :func:`~nurbsplan.robot.joint_path.joint_path` raises); :func:`check_on_robot` checks it.
+    """
+    return VariableLimits(
+        joint_velocity=joint.velocity,
+        joint_acceleration=joint.acceleration,
+        joint_jerk=joint.jerk,
+        feedrate=feedrate,
+        acceleration=acceleration,
+        jerk=jerk,
+        chord_error=chord_error,
+        normal_acceleration=normal_acceleration,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class RobotCheck:
+    """The end-to-end check of a law on a robot: the joint trajectory and its limit report."""
+
+    trajectory: JointTrajectory
+    report: LimitReport
+
+    @property
+    def passed(self) -> bool:
+        return self.report.passed
+
+
+def check_on_robot(
+    law: LawLike,
+    curve: NurbsCurve,
+    robot: RobotModel,
+    placement: Placement,
+    period: float = 1e-3,
+    arc: ArcLength | None = None,
+    tolerance: float = LIMIT_RTOL,
+) -> RobotCheck:
+    """Interpolate ``law`` exactly, run the IK at every sample and check ``robot.limits``."""
+    table = arc if arc is not None else arc_length(curve)
+    cart = interpolate_exact(curve, law, period=period, arc=table)
+    traj = joint_trajectory(cart, robot, placement, curve)
+    return RobotCheck(traj, check_limits(traj, robot.limits, tolerance=tolerance))
