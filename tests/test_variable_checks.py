@@ -18,7 +18,6 @@ from nurbsplan.variable import (
     VariableOptions,
     check_law,
     path_from_samples,
-    sample_times,
     velocity_limit_curve,
 )
 from nurbsplan.variable.limit_curve import chord_speed_bound
@@ -125,12 +124,6 @@ def test_chord_bound_for_tight_curvature_is_the_diameter():
     assert np.isinf(out[0])
     assert out[1] == pytest.approx(2 * np.sqrt(2e-6 - 1e-12) / 1e-3)
     assert out[2] == pytest.approx(2e-7 / 1e-3)  # radius below the tolerance
-
-
-def test_sample_grid_is_the_architecture_grid():
-    t = sample_times(0.0105, 1e-3)
-    assert t.size == 12 and t[-1] == pytest.approx(0.011)
-    assert sample_times(0.010 + 1e-15, 1e-3).size == 11  # round-off absorbed
 
 
 def test_check_law_agrees_with_the_independent_check():

@@ -12,7 +12,7 @@ from nurbsplan.variable.limit_curve import VelocityLimitCurve, velocity_limit_cu
 from nurbsplan.variable.limits import VariableLimits, VariableOptions
 from nurbsplan.variable.path import PathDerivatives, PathFunction, path_from_samples
 from nurbsplan.variable.planner import VariablePlan, plan_variable
-from nurbsplan.variable.verify import SampleCheck, WorstRatio, check_law, sample_times
+from nurbsplan.variable.verify import SampleCheck, WorstRatio, check_law
 
 __all__ = [
     "PathDerivatives",
@@ -28,6 +28,5 @@ __all__ = [
     "check_law",
     "path_from_samples",
     "plan_variable",
-    "sample_times",
     "velocity_limit_curve",
 ]

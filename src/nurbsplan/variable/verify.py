@@ -7,23 +7,20 @@ docs/architecture.md) the law gives ``s, sd, sdd, sddd``; the path gives ``q, q'
 the sampled ``q`` (what a controller fed at ``1/T`` sees; the robot rests before ``t = 0`` and
 after the end) and keeps the worse of the two. It works on any joint path (no robot model, no
 position range); on a robot, :func:`nurbsplan.limits.check_limits` of the interpolated
-trajectory is the end-to-end check (benchmarks/bench_variable.py, tests/test_variable_star.py). Every ratio is ``|value| / limit``.
+trajectory is the end-to-end check (benchmarks/bench_variable.py, tests/test_variable_star.py).
+Every ratio is ``|value| / limit``.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from nurbsplan.interpolate import FeedrateLaw, sample_times
 from nurbsplan.variable.limits import VariableLimits
 from nurbsplan.variable.path import PathDerivatives, PathFunction
-
-#: Round-off absorbed when counting samples: N = ceil(duration / T - SAMPLE_GRID_RTOL) + 1.
-SAMPLE_GRID_RTOL = 1e-9
 
 JOINT_QUANTITIES = ("joint_velocity", "joint_acceleration", "joint_jerk")
 PATH_QUANTITIES = (
@@ -35,38 +32,8 @@ PATH_QUANTITIES = (
 )
 
 
-class StateLike(Protocol):
-    """Path state at sample times: ``t, s, v, a, j`` arrays of shape (n,)."""
-
-    @property
-    def t(self) -> NDArray[np.float64]: ...
-
-    @property
-    def s(self) -> NDArray[np.float64]: ...
-
-    @property
-    def v(self) -> NDArray[np.float64]: ...
-
-    @property
-    def a(self) -> NDArray[np.float64]: ...
-
-    @property
-    def j(self) -> NDArray[np.float64]: ...
-
-
-class LawLike(Protocol):
-    """A feedrate law: ``duration`` (s) and ``evaluate(t)`` -> state with t, s, v, a, j."""
-
-    @property
-    def duration(self) -> float: ...
-
-    def evaluate(self, t: NDArray[np.float64]) -> StateLike: ...
-
-
-def sample_times(duration: float, period: float) -> NDArray[np.float64]:
-    """The uniform sample grid ``t_k = k T`` up to the first time at or after ``duration``."""
-    n = int(math.ceil(duration / period - SAMPLE_GRID_RTOL)) + 1
-    return np.arange(max(n, 1), dtype=np.float64) * np.float64(period)
+#: A feedrate law (``duration``, ``evaluate(t) -> ProfileState``): the interpolators' protocol.
+LawLike = FeedrateLaw
 
 
 def joint_motion(
