@@ -16,7 +16,7 @@ from nurbsplan.optimize import feedrate_problem, optimal_constant_feedrate
 from nurbsplan.robot.model import kr16_2
 from nurbsplan.robot.placement import Placement, paper_placement
 from nurbsplan.variable import plan_variable
-from nurbsplan.variable.robot_path import check_on_robot, robot_limits, robot_path
+from nurbsplan.variable.robot_path import check_on_robot, pin_branch, robot_limits, robot_path
 
 #: Issue 7's target: variable-feedrate time at most this fraction of the constant optimum.
 TARGET_RATIO = 0.65
@@ -26,15 +26,16 @@ TARGET_RATIO = 0.65
 def scenario():
     curve, robot, placement = star(), kr16_2(), paper_placement()
     arc = arc_length(curve)
-    path = robot_path(curve, robot, placement, arc)
+    ik = pin_branch(curve, robot, placement, arc)
+    path = robot_path(curve, robot, placement, arc, ik)
     limits = robot_limits(robot.limits, feedrate=1.0, acceleration=0.5, jerk=20.0)
-    return curve, robot, placement, arc, path, limits, plan_variable(path, limits)
+    return curve, robot, placement, arc, ik, path, limits, plan_variable(path, limits)
 
 
 def test_star_plan_holds_every_limit_at_every_sample_on_the_robot(scenario):
-    curve, robot, placement, arc, path, limits, plan = scenario
+    curve, robot, placement, arc, ik, path, limits, plan = scenario
     assert plan.feasible, plan.message
-    check = check_on_robot(plan.law, curve, robot, placement, arc=arc)
+    check = check_on_robot(plan.law, curve, robot, placement, arc=arc, options=ik)
     assert check.passed, check.report.summary()
     # the planner's own check and the robot's agree on the worst joint ratio
     ours = max(w.ratio for w in plan.check.worst if w.quantity.startswith("joint"))
@@ -42,7 +43,7 @@ def test_star_plan_holds_every_limit_at_every_sample_on_the_robot(scenario):
 
 
 def test_star_beats_the_constant_feedrate_optimum(scenario):
-    curve, robot, placement, arc, path, limits, plan = scenario
+    curve, robot, placement, arc, ik, path, limits, plan = scenario
     constant = optimal_constant_feedrate(feedrate_problem(curve, robot, placement, arc=arc))
     assert constant.feedrate == pytest.approx(0.0893166, rel=1e-4)  # docs/optimisation.md
     assert plan.duration <= TARGET_RATIO * constant.duration
@@ -67,8 +68,9 @@ def test_star_at_seeded_random_placements_holds_every_limit(seed):
     frame[:3, 3] = [rng.uniform(0.75, 0.95), rng.uniform(-0.2, 0.2), rng.uniform(0.6, 0.9)]
     curve, robot, placement = star(), kr16_2(), Placement(workpiece_in_base=frame)
     arc = arc_length(curve)
+    ik = pin_branch(curve, robot, placement, arc)
     limits = robot_limits(robot.limits, feedrate=1.0, acceleration=0.5, jerk=20.0)
-    plan = plan_variable(robot_path(curve, robot, placement, arc), limits)
+    plan = plan_variable(robot_path(curve, robot, placement, arc, ik), limits)
     assert plan.feasible, plan.message
-    check = check_on_robot(plan.law, curve, robot, placement, arc=arc)
+    check = check_on_robot(plan.law, curve, robot, placement, arc=arc, options=ik)
     assert check.passed, check.report.summary()

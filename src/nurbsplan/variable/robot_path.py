@@ -15,7 +15,7 @@ analytic derivatives and the finite differences of the sampled ``q``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,6 +24,7 @@ from nurbsplan.arclength import ArcLength, arc_length, curvature
 from nurbsplan.interpolate import interpolate_exact
 from nurbsplan.limits import LIMIT_RTOL, LimitReport, check_limits
 from nurbsplan.nurbs import NurbsCurve
+from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.joint_path import JointTrajectory, joint_path, joint_trajectory
 from nurbsplan.robot.model import JointLimits, RobotModel
 from nurbsplan.robot.placement import Placement
@@ -32,8 +33,36 @@ from nurbsplan.variable.path import JointPathLike, PathFunction
 from nurbsplan.variable.verify import LawLike
 
 
+def pin_branch(
+    curve: NurbsCurve,
+    robot: RobotModel,
+    placement: Placement,
+    arc: ArcLength | None = None,
+    options: IkOptions | None = None,
+) -> IkOptions:
+    """IK options that fix the branch the whole path follows.
+
+    :func:`~nurbsplan.robot.joint_path.joint_path` picks the branch (and the 2 pi shifts of the
+    wrist joints) at the first sample of each call, so calls starting at different arc lengths
+    could follow different branches. This applies the robot module's rule once, from ``s = 0``,
+    and returns options with that ``configuration`` and the start's joint angles as ``seed``.
+    """
+    base = options if options is not None else IkOptions()
+    if base.configuration is not None and base.seed is not None:
+        return base
+    table = arc if arc is not None else arc_length(curve)
+    probe = joint_path(curve, robot, placement, np.linspace(0.0, table.length, 65), arc=table,
+                       options=base)
+    return replace(base, configuration=probe.configuration,
+                   seed=tuple(float(x) for x in probe.q[0]))
+
+
 def robot_path(
-    curve: NurbsCurve, robot: RobotModel, placement: Placement, arc: ArcLength | None = None
+    curve: NurbsCurve,
+    robot: RobotModel,
+    placement: Placement,
+    arc: ArcLength | None = None,
+    options: IkOptions | None = None,
 ) -> PathFunction:
     """The joint path of ``curve`` on ``robot`` at ``placement`` as a :class:`PathFunction`.
 
@@ -47,13 +76,18 @@ def robot_path(
         Workpiece and tool frames.
     arc : ArcLength, optional
         The curve's arc-length table (built if not given).
+    options : IkOptions, optional
+        IK branch choice (default: the robot module's rule at ``s = 0``). The branch is pinned
+        (:func:`pin_branch`) so every evaluation follows the same one; give
+        :func:`check_on_robot` the same pinned options.
     """
     table = arc if arc is not None else arc_length(curve)
     knots = np.asarray(curve.breakpoints, dtype=float)[1:-1]
     breaks = np.asarray(table.s_of_u(knots), dtype=float) if knots.size else np.empty(0)
+    options = pin_branch(curve, robot, placement, table, options)
 
     def joints(s: NDArray[np.float64]) -> JointPathLike:
-        return joint_path(curve, robot, placement, s, arc=table)
+        return joint_path(curve, robot, placement, s, arc=table, options=options)
 
     def kappa(s: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(curvature(curve, table.u_of_s(s)), dtype=float)
@@ -106,9 +140,10 @@ def check_on_robot(
     period: float = 1e-3,
     arc: ArcLength | None = None,
     tolerance: float = LIMIT_RTOL,
+    options: IkOptions | None = None,
 ) -> RobotCheck:
     """Interpolate ``law`` exactly, run the IK at every sample and check ``robot.limits``."""
     table = arc if arc is not None else arc_length(curve)
     cart = interpolate_exact(curve, law, period=period, arc=table)
-    traj = joint_trajectory(cart, robot, placement, curve)
+    traj = joint_trajectory(cart, robot, placement, curve, options=options)
     return RobotCheck(traj, check_limits(traj, robot.limits, tolerance=tolerance))
