@@ -9,7 +9,7 @@ sample (robot end-to-end check for (a) and (c); the planner's sample check for (
 C2 law to interpolate), and the planning times (best of ``--repeat``). ``--plot DIR`` writes the
 feedrate along the path against the velocity-limit curve (PNG and SVG).
 
-Run: /work/venv/bin/python benchmarks/bench_variable.py [--repeat 3] [--plot out] [--front]
+Run: PYTHONPATH=src /work/venv/bin/python benchmarks/bench_variable.py [--repeat 3] [--plot DIR]
 """
 
 from __future__ import annotations
@@ -25,24 +25,22 @@ from nurbsplan.arclength import arc_length
 from nurbsplan.examples import star
 from nurbsplan.optimize import feedrate_problem, optimal_constant_feedrate
 from nurbsplan.profile import plan_scurve
-from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.model import kr16_2
 from nurbsplan.robot.placement import paper_placement
 from nurbsplan.variable import plan_variable
 from nurbsplan.variable.lower_bound import toppra_lower_bound
 from nurbsplan.variable.robot_path import check_on_robot, pin_branch, robot_limits, robot_path
 
-#: Seed of the "front" IK branch (shoulder forward, elbow up) at the paper placement.
-FRONT_SEED = (0.0, -1.6, 2.3, 0.0, 0.9, -3.1)
-
-
 def _best(fn, repeat):  # type: ignore[no-untyped-def]
-    best, out = np.inf, None
+    """Result and the best wall and CPU time (s) over ``repeat`` runs (the machine is shared:
+    CPU time is the steadier number)."""
+    best, best_cpu, out = np.inf, np.inf, None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
         best = min(best, time.perf_counter() - t0)
-    return out, best
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return out, (best, best_cpu)
 
 
 def _worst(check) -> str:  # type: ignore[no-untyped-def]
@@ -54,12 +52,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--plot", type=Path, default=None)
-    ap.add_argument("--front", action="store_true", help="follow the front IK branch")
     args = ap.parse_args()
     curve, robot, placement = star(), kr16_2(), paper_placement()
     arc = arc_length(curve)
-    ik = pin_branch(curve, robot, placement, arc,
-                    IkOptions(seed=FRONT_SEED) if args.front else None)
+    ik = pin_branch(curve, robot, placement, arc)
     limits = robot_limits(robot.limits, feedrate=1.0, acceleration=0.5, jerk=20.0)
     path = robot_path(curve, robot, placement, arc, options=ik)
     q0 = np.degrees(path.evaluate(np.array([0.0])).q[0])
@@ -78,20 +74,21 @@ def main() -> None:
     plan, t_plan = _best(lambda: plan_variable(path, limits), args.repeat)
     plan_check = check_on_robot(plan.law, curve, robot, placement, arc=arc, options=ik)
 
+    bound_acc = max(w.ratio for w in bound.check.worst if w.quantity == "joint_acceleration")
+    bound_worst = max(bound.check.worst, key=lambda w: w.ratio)
     rows = [
         ("(a) constant F*", const.duration, t_const, _worst(const_check),
          f"F* = {const.feedrate * 1e3:.4f} mm/s"),
         ("(b) toppra, no jerk", bound.duration, t_bound,
-         f"{bound.check.max_ratio:.3g} ({max(bound.check.worst, key=lambda w: w.ratio).quantity})",
-         "acc " + f"{max(w.ratio for w in bound.check.worst if w.quantity == 'joint_acceleration'):.4f}"),
+         f"{bound_worst.ratio:.3g} ({bound_worst.quantity})", f"joint acc {bound_acc:.4f}"),
         ("(c) variable", plan.duration, t_plan, _worst(plan_check),
          f"{plan.iterations} LPs, {plan.repairs} repairs, feasible={plan.feasible}"),
     ]
-    print(f"{'plan':22s} {'time (s)':>9s} {'/ (a)':>7s} {'/ (b)':>7s} {'planning (s)':>13s}  "
-          "worst 1 kHz ratio          note")
+    print(f"{'plan':22s} {'time (s)':>9s} {'/ (a)':>7s} {'/ (b)':>7s} "
+          f"{'planning wall/cpu (s)':>22s}  worst 1 kHz ratio          note")
     for name, dur, tp, worst, note in rows:
         print(f"{name:22s} {dur:9.4f} {dur / const.duration:7.4f} {dur / bound.duration:7.4f} "
-              f"{tp:13.3f}  {worst:26s} {note}")
+              f"{tp[0]:11.3f}/{tp[1]:.3f}  {worst:26s} {note}")
     print("binding (c):", ", ".join(
         f"{w.quantity}{'' if w.joint is None else f' A{w.joint + 1}'} {w.ratio:.4f}"
         for w in plan.binding))
@@ -109,7 +106,7 @@ def _plot(out: Path, plan, const_law, bound, length: float) -> None:  # type: ig
     fig, ax = plt.subplots(figsize=(10, 4.5))
     c = plan.limit_curve
     ax.plot(c.s * 1e3, np.minimum(c.limit, 0.6) * 1e3, color="0.7", lw=1,
-            label="velocity-limit curve (cruise)")
+            label="velocity-limit curve at sdd = sddd = 0")
     for law, label, style in ((const_law, "(a) constant F*", "--"),
                               (bound.law, "(b) toppra (no jerk)", ":"),
                               (plan.law, "(c) variable", "-")):

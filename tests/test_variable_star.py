@@ -12,6 +12,7 @@ import pytest
 
 from nurbsplan.arclength import arc_length
 from nurbsplan.examples import star
+from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.optimize import feedrate_problem, optimal_constant_feedrate
 from nurbsplan.robot.model import kr16_2
 from nurbsplan.robot.placement import Placement, paper_placement
@@ -70,6 +71,33 @@ def test_star_at_seeded_random_placements_holds_every_limit(seed):
     arc = arc_length(curve)
     ik = pin_branch(curve, robot, placement, arc)
     limits = robot_limits(robot.limits, feedrate=1.0, acceleration=0.5, jerk=20.0)
+    plan = plan_variable(robot_path(curve, robot, placement, arc, ik), limits)
+    assert plan.feasible, plan.message
+    check = check_on_robot(plan.law, curve, robot, placement, arc=arc, options=ik)
+    assert check.passed, check.report.summary()
+
+
+def _random_curve(rng: np.random.Generator) -> NurbsCurve:
+    """A planar cubic NURBS with 7 control points in a 0.12 m square, random weights."""
+    n = 7
+    points = np.zeros((n, 3))
+    points[:, 0] = np.sort(rng.uniform(0.0, 0.12, n))
+    points[:, 1] = rng.uniform(-0.06, 0.06, n)
+    inner = np.sort(rng.uniform(0.15, 0.85, n - 4))
+    knots = np.concatenate([[0.0] * 4, inner, [1.0] * 4])
+    return NurbsCurve(3, knots, points, rng.uniform(0.7, 1.5, n))
+
+
+@pytest.mark.parametrize("seed", [21, 22])
+def test_seeded_random_curves_hold_every_limit(seed):
+    rng = np.random.default_rng(seed)
+    curve, robot = _random_curve(rng), kr16_2()
+    frame = np.eye(4)
+    frame[:3, 3] = [rng.uniform(0.7, 0.9), rng.uniform(-0.15, 0.15), rng.uniform(0.6, 0.9)]
+    placement = Placement(workpiece_in_base=frame)
+    arc = arc_length(curve)
+    ik = pin_branch(curve, robot, placement, arc)
+    limits = robot_limits(robot.limits, feedrate=0.5, acceleration=0.5, jerk=20.0)
     plan = plan_variable(robot_path(curve, robot, placement, arc, ik), limits)
     assert plan.feasible, plan.message
     check = check_on_robot(plan.law, curve, robot, placement, arc=arc, options=ik)

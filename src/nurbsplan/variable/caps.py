@@ -9,8 +9,8 @@ with only tangential limits the caps reach the feedrate and the plan *is* the si
 Cap speeds are chosen as high as (1) the cap stays under the velocity-limit curve, (2) the plan
 can still brake from the cap's end to the limit curve ahead (a jerk-limited look-ahead scan:
 the bidirectional-scan idea of Dong and Stori 2006 and the look-ahead of CNC feedrate scheduling,
-Erkorkmaz and Altintas 2001), and (3) every joint limit holds on the cap, sampled at a quarter of
-the sample period; the cap's tangential acceleration and jerk are lowered where a joint limit
+Erkorkmaz and Altintas 2001), and (3) every joint limit holds on the cap, sampled at half the sample
+period; the cap's tangential acceleration and jerk are lowered where a joint limit
 binds.
 """
 
@@ -166,8 +166,8 @@ def cap_ratios(
     cap_law: LawLike, at_start: bool, path: PathFunction, limits: VariableLimits,
     options: VariableOptions,
 ) -> dict[str, float]:
-    """Worst ratio per quantity on the cap, sampled every quarter sample period."""
-    n = max(int(np.ceil(cap_law.duration / (options.period / 4))), 8) + 1
+    """Worst ratio per quantity on the cap, sampled every half sample period."""
+    n = max(int(np.ceil(cap_law.duration / (options.period / 2))), 8) + 1
     t = np.linspace(0.0, cap_law.duration, n)
     st = cap_law.evaluate(t)
     d = float(st.s[-1]) if at_start else float(np.max(st.s))

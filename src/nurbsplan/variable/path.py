@@ -78,7 +78,8 @@ class PathFunction:
         :class:`PathDerivatives`).
     curvature : callable or None
         ``curvature(s)`` -> shape (n,), the Cartesian curvature (1/m); needed only for the
-        chord-error and normal-acceleration limits.
+        chord-error and normal-acceleration limits. When None, a ``curvature`` attribute of
+        what ``joints`` returns is used (zeros if it has none).
     breaks : array_like, shape (k,)
         Arc lengths where ``q'''`` may jump (the images of the NURBS knots: a cubic NURBS is
         only C2 there). The planner puts constraint points on both sides of each.
@@ -118,7 +119,13 @@ class PathFunction:
                 )
             arrays.append(a)
         if self.curvature is None:
-            kappa = np.zeros(ss.size)
+            # a path object may carry its own curvature (e.g. PathDerivatives)
+            own = getattr(jp, "curvature", None)
+            kappa = np.zeros(ss.size) if own is None else np.abs(np.asarray(own, float).ravel())
+            if kappa.shape != ss.shape:
+                raise InvalidInputError(
+                    f"path returned curvature of shape {kappa.shape}; expected ({ss.size},)"
+                )
         else:
             kappa = np.abs(np.asarray(self.curvature(ss), dtype=float).ravel())
             if kappa.shape != ss.shape:

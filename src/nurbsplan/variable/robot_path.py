@@ -1,9 +1,10 @@
 """The planner on a robot: a NURBS tool path at a placement, and the end-to-end check.
 
 :func:`robot_path` turns ``(curve, robot, placement)`` into the planner's path function: the
-joint path is :func:`nurbsplan.robot.joint_path.joint_path` evaluated wherever the planner asks
-(closed-form IK plus analytic Jacobian derivatives, no table), the curvature is
-:func:`nurbsplan.arclength.curvature`, and the breaks are the arc lengths of the curve's interior
+joint path is the robot module's (:func:`nurbsplan.robot.joint_path.joint_path_from_points` on
+the curve's arc-length derivatives) evaluated wherever the planner asks (closed-form IK plus
+analytic Jacobian derivatives, no table), the curvature is ``|C' x C''|`` from the same
+derivatives, and the breaks are the arc lengths of the curve's interior
 knots (a cubic NURBS is only C2 there, so ``q'''`` jumps).
 
 :func:`check_on_robot` is the independent final word shared with the constant-feedrate plan:
@@ -20,16 +21,22 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from nurbsplan.arclength import ArcLength, arc_length, curvature
+from nurbsplan.arclength import ArcLength, arc_length
 from nurbsplan.interpolate import interpolate_exact
 from nurbsplan.limits import LIMIT_RTOL, LimitReport, check_limits
 from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.robot.branch import IkOptions
-from nurbsplan.robot.joint_path import JointTrajectory, joint_path, joint_trajectory
+from nurbsplan.robot.joint_path import (
+    JointTrajectory,
+    curve_derivatives_s,
+    joint_path,
+    joint_path_from_points,
+    joint_trajectory,
+)
 from nurbsplan.robot.model import JointLimits, RobotModel
 from nurbsplan.robot.placement import Placement
 from nurbsplan.variable.limits import VariableLimits
-from nurbsplan.variable.path import JointPathLike, PathFunction
+from nurbsplan.variable.path import PathDerivatives, PathFunction
 from nurbsplan.variable.verify import LawLike
 
 
@@ -86,13 +93,14 @@ def robot_path(
     breaks = np.asarray(table.s_of_u(knots), dtype=float) if knots.size else np.empty(0)
     options = pin_branch(curve, robot, placement, table, options)
 
-    def joints(s: NDArray[np.float64]) -> JointPathLike:
-        return joint_path(curve, robot, placement, s, arc=table, options=options)
+    def joints(s: NDArray[np.float64]) -> PathDerivatives:
+        # one u(s) solve per call: the joint path and the curvature share the derivatives
+        c, c1, c2, c3, c4 = curve_derivatives_s(curve, table.u_of_s(s), order=4)
+        jp = joint_path_from_points(robot, placement, s, c, c1, c2, c3, c4, options=options)
+        kappa = np.linalg.norm(np.cross(c1, c2), axis=1)  # |C' x C''| with |C'| = 1 in s
+        return PathDerivatives(s, jp.q, jp.q_s, jp.q_ss, jp.q_sss, kappa)
 
-    def kappa(s: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.asarray(curvature(curve, table.u_of_s(s)), dtype=float)
-
-    return PathFunction(float(table.length), joints, kappa, breaks)
+    return PathFunction(float(table.length), joints, None, breaks)
 
 
 def robot_limits(
