@@ -31,6 +31,7 @@ from nurbsplan.variable import plan_variable
 from nurbsplan.variable.lower_bound import toppra_lower_bound
 from nurbsplan.variable.robot_path import check_on_robot, pin_branch, robot_limits, robot_path
 
+
 def _best(fn, repeat):  # type: ignore[no-untyped-def]
     """Result and the best wall and CPU time (s) over ``repeat`` runs (the machine is shared:
     CPU time is the steadier number)."""
@@ -110,7 +111,7 @@ def _plot(out: Path, plan, const_law, bound, length: float) -> None:  # type: ig
     for law, label, style in ((const_law, "(a) constant F*", "--"),
                               (bound.law, "(b) toppra (no jerk)", ":"),
                               (plan.law, "(c) variable", "-")):
-        st = law.evaluate(np.linspace(0, law.duration, 20001))
+        st = law.evaluate(np.linspace(0, law.duration, 3001))
         ax.plot(st.s * 1e3, st.v * 1e3, style, lw=1.4, label=f"{label}, {law.duration:.3f} s")
     ax.set_xlim(0, length * 1e3)
     ax.set_xlabel("arc length s (mm)")
