@@ -245,3 +245,24 @@ def test_joint_count_mismatch_is_invalid_input():
     limits = VariableLimits.kr16_paper()
     with pytest.raises(InvalidInputError, match="joints"):
         plan_variable(line_path(0.1, np.array([1.0, 0.0])), limits, FAST)
+
+
+#: Options that leave violations between the constraint points (no margin, one point per
+#: knot interval, 20 mm knots), so that the safety loop has work to do.
+LOOSE = VariableOptions(margin=1.0, collocation=1, knot_time=2e-2, knot_max=2e-2,
+                        trust_growth=(1.5, 1.1))
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_safety_loop_repairs_violations_between_constraint_points(seed):
+    rng = np.random.default_rng(seed)
+    path = random_path(rng, n_joints=3, length=0.1)
+    limits = random_limits(rng, 3)
+    unrepaired = plan_variable(path, limits, dataclasses.replace(LOOSE, max_repairs=0))
+    assert not unrepaired.feasible  # the check catches what the LP points missed
+    with pytest.raises(InfeasibleError, match="ratio"):
+        unrepaired.require_feasible()
+    repaired = plan_variable(path, limits, LOOSE)
+    assert repaired.feasible and repaired.repairs >= 1
+    _assert_holds(repaired.law, path, limits)
+    assert repaired.duration <= unrepaired.duration * 1.05  # local fixes, not a slow-down

@@ -8,7 +8,7 @@ the chord error of the sampled path and the centripetal (normal) acceleration ``
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -166,6 +166,8 @@ class VariableOptions:
         Smallest path speed (m/s) the interior of the plan may drop to.
     tolerance : float
         Relative tolerance of the final check: a sample passes if ``|value| <= limit (1 + tol)``.
+    grid_points : int
+        Size of the uniform grid of the velocity-limit curve (plus both sides of every break).
     """
 
     period: float = 1e-3
@@ -178,7 +180,7 @@ class VariableOptions:
     max_repairs: int = 4
     min_feedrate: float = 1e-3
     tolerance: float = 1e-9
-    grid_points: int = field(default=4001)
+    grid_points: int = 4001
 
     def __post_init__(self) -> None:
         _positive_scalar("period", self.period)

@@ -170,9 +170,9 @@ class _Optimiser:
         self.solves = 0
         self.history: list[float] = []
 
-    def run(self, u0: NDArray[np.float64]) -> tuple[SquaredFeedrateSpline | None, NDArray]:
+    def run(self, u0: NDArray[np.float64]) -> SquaredFeedrateSpline | None:
+        """The fastest spline over the trust schedule (None if the first LP is infeasible)."""
         best: SquaredFeedrateSpline | None = None
-        best_u = u0
         u = u0
         for k in range(len(self.options.trust_growth) + 1):
             sol = solve_programme(self.prog, u, self.limits)
@@ -182,12 +182,12 @@ class _Optimiser:
             spline = SquaredFeedrateSpline(self.prog.knots, sol.coefficients)
             self.history.append(spline.duration)
             if best is None or spline.duration < best.duration:
-                best, best_u = spline, u
+                best = spline
             if k == len(self.options.trust_growth):
                 break
             x = spline.x(self.prog.points)
             u = np.minimum(self.prog.hard**2, self.options.trust_growth[k] * x)
-        return best, best_u
+        return best
 
 
 def plan_variable(
@@ -242,7 +242,7 @@ def plan_variable(
     solves, repairs = 0, 0
     history: list[float] = []
     v_cap = np.inf
-    extra = np.empty(0)
+    last: tuple[VariableFeedrateLaw, SampleCheck] | None = None
     for _attempt in range(CAP_RETRIES + 1):
         c0 = choose_cap(path, limits, opts, s_grid, cap_curve, segment, True, v_cap)
         c1 = choose_cap(path, limits, opts, s_grid, cap_curve, segment, False, v_cap)
@@ -257,6 +257,7 @@ def plan_variable(
             if check.passed:
                 return _result(law, check, curve, solves, 0, history, t_start,
                                "rest-to-rest S-curve (no interior stretch)")
+            last = (law, check)
             v_cap = vp * CAP_RETRY_FACTOR
             continue
         caps = (c0, c1)
@@ -265,10 +266,10 @@ def plan_variable(
         floor = min(opts.min_feedrate**2, x_a, x_b)
         bp = knot_breakpoints(s_grid, curve.limit, s_a, s_b, opts.knot_time, opts.knot_min,
                               opts.knot_max)
-        prog = build_programme(path, bp, opts.collocation, extra, hard_fn, cruise_fn,
+        prog = build_programme(path, bp, opts.collocation, np.empty(0), hard_fn, cruise_fn,
                                opts.margin, x_a, x_b, floor)
         opt = _Optimiser(prog, limits, opts)
-        spline, u_best = opt.run(np.minimum(prog.cruise, prog.hard) ** 2)
+        spline = opt.run(np.minimum(prog.cruise, prog.hard) ** 2)
         solves += opt.solves
         history.extend(opt.history)
         if spline is None:
@@ -277,19 +278,30 @@ def plan_variable(
         law = _law(caps, spline, L)
         check = check_law(law, path, limits, opts.period, opts.tolerance)
         while not check.passed and repairs < opts.max_repairs:
+            bad_s = check.s[check.violating_samples()]
+            if np.any((bad_s < s_a) | (bad_s > s_b)):
+                break  # a cap fails: slower caps below
             repairs += 1
-            prog, fixed = _repair(prog, check, bp, path, limits, opts, hard_fn, cruise_fn)
-            sol = solve_programme(prog, np.maximum(u_best_at(prog, u_best, spline), floor),
-                                  limits)
+            prog = _repair(prog, check, path, opts, hard_fn, cruise_fn)
+            # cap at the current speed: the repaired LP may only slow down, and sqrt(u) is then
+            # the current sd, so the jerk rows are tight where nothing failed
+            u = np.minimum(prog.hard**2, np.maximum(spline.x(prog.points), floor))
+            sol = solve_programme(prog, u, limits)
             solves += 1
             if sol.coefficients is None:
-                break
+                break  # the fix needs slower caps
             spline = SquaredFeedrateSpline(prog.knots, sol.coefficients)
             history.append(spline.duration)
             law = _law(caps, spline, L)
             check = check_law(law, path, limits, opts.period, opts.tolerance)
         msg = "caps + squared-feedrate spline" + (f", {repairs} repairs" if repairs else "")
-        return _result(law, check, curve, solves, repairs, history, t_start, msg)
+        if check.passed or repairs >= opts.max_repairs:
+            return _result(law, check, curve, solves, repairs, history, t_start, msg)
+        last = (law, check)
+        v_cap = min(c0.speed, c1.speed) * CAP_RETRY_FACTOR
+    if last is not None:
+        return _result(last[0], last[1], curve, solves, repairs, history, t_start,
+                       f"gave up after {CAP_RETRIES} lower cap speeds")
     raise InfeasibleError(
         "no plan found: the linear programme between the caps stays infeasible after "
         f"{CAP_RETRIES} lower cap speeds (last cap speed {v_cap * 1e3:.4g} mm/s); the smallest "
@@ -317,32 +329,32 @@ def _require_min_feedrate(curve: VelocityLimitCurve, opts: VariableOptions) -> N
         )
 
 
-def u_best_at(prog: Programme, u_old: NDArray, spline: SquaredFeedrateSpline) -> NDArray:
-    """The trust cap for a repaired programme: the current spline's x with the last growth."""
-    return np.minimum(prog.hard**2, np.maximum(spline.x(prog.points), 0.0) * 1.0)
-
-
 def _repair(
-    prog: Programme, check: SampleCheck, bp: NDArray, path: PathFunction,
-    limits: VariableLimits, opts: VariableOptions, hard_fn: BoundFunction,
-    cruise_fn: BoundFunction,
-) -> tuple[Programme, int]:
-    """Add the failing samples as constraint points and tighten the margin around them."""
+    prog: Programme, check: SampleCheck, path: PathFunction, opts: VariableOptions,
+    hard_fn: BoundFunction, cruise_fn: BoundFunction,
+) -> Programme:
+    """Add the failing samples as constraint points and tighten the margin around them.
+
+    Within ``REPAIR_SPREAD`` knot spacings of a failing sample whose worst ratio is ``r``, the
+    margin becomes ``margin / r`` (times 0.999); overlapping neighbourhoods take the largest
+    ``r``, they do not compound.
+    """
     bad = check.violating_samples()
     s_bad = check.s[bad]
     worst = np.ones(bad.size)
     for arr in check.ratios.values():
         r = arr if arr.ndim == 1 else arr.max(axis=1)
         worst = np.maximum(worst, r[bad])
-    extra = np.unique(np.concatenate([prog.points, s_bad]))
-    new = build_programme(path, bp, opts.collocation, extra, hard_fn, cruise_fn, opts.margin,
-                          prog.x_start, prog.x_end, prog.x_floor)
+    bp = np.unique(prog.knots)
+    new = build_programme(path, bp, opts.collocation, np.concatenate([prog.points, s_bad]),
+                          hard_fn, cruise_fn, opts.margin, prog.x_start, prog.x_end,
+                          prog.x_floor)
     margin = np.interp(new.points, prog.points, prog.margin)
     spread = REPAIR_SPREAD * opts.knot_max
-    for sb, r in zip(s_bad, worst, strict=True):
-        near = np.abs(new.points - sb) <= spread
-        margin[near] = np.minimum(margin[near], margin[near] / r * 0.999)
-    return replace(new, margin=margin), int(bad.size)
+    near = np.abs(new.points[:, None] - s_bad[None, :]) <= spread
+    r_near = np.max(np.where(near, worst[None, :], 1.0), axis=1)
+    tightened = np.where(r_near > 1.0, margin / r_near * 0.999, margin)
+    return replace(new, margin=np.minimum(margin, tightened))
 
 
 def _result(

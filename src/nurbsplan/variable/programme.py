@@ -169,6 +169,8 @@ def solve_programme(
     """Solve one LP with speed cap ``u`` (m^2/s^2, shape (p,)) at the constraint points."""
     p, m = prog.path, prog.margin
     b0, b1, b2 = prog.basis
+    # a margin tightened by the safety loop also lowers the speed bounds there (x = sd^2)
+    u = np.minimum(u, prog.hard**2 * (m / np.max(m)) ** 2)
     u = np.maximum(u, prog.x_floor)
     su = np.sqrt(u)
     xref = float(np.max(u))
