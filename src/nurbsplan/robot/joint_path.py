@@ -24,13 +24,13 @@ Joint trajectory: combined with a feedrate law's ``sd, sdd, sddd`` (docs/archite
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nurbsplan.arclength import ArcLength, arc_length
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.interpolate import CartesianTrajectory
 from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.robot.branch import IkOptions, follow_branch
 from nurbsplan.robot.jacobian import cross, joint_screws, rates_along
@@ -42,6 +42,10 @@ FloatArray = NDArray[np.float64]
 
 #: Largest accepted relative deviation of a sample grid from uniform spacing.
 GRID_RTOL = 1e-9
+#: Samples per block of the Jacobian work: (3, n) temporaries of up to 4096 samples stay below
+#: glibc's mmap threshold (128 KiB) and are recycled instead of mapped and unmapped per
+#: operation, several times faster for long paths (see :data:`~nurbsplan.robot.opw.IK_BLOCK`).
+JOINT_BLOCK = 4096
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,13 +93,20 @@ def joint_rates(
     -------
     tuple of 3 ndarray, each shape (n, 6)
     """
-    screws = joint_screws(params, q)
-    p, p1, p2, p3 = (x.T for x in motion.position)  # component-major (3, n)
-    w, w1, w2 = (x.T for x in motion.omega)
-    twist = np.concatenate([p1 - cross(w, p), w]).T
-    twist_s = np.concatenate([p2 - cross(w1, p) - cross(w, p1), w1]).T
-    twist_ss = np.concatenate([p3 - cross(w2, p) - 2.0 * cross(w1, p1) - cross(w, p2), w2]).T
-    return rates_along(screws, twist, twist_s, twist_ss)
+    n = len(q)
+    out = np.empty((3, n, 6))
+    for start in range(0, n, JOINT_BLOCK):
+        b = slice(start, start + JOINT_BLOCK)
+        screws = joint_screws(params, q[b])
+        p, p1, p2, p3 = (np.ascontiguousarray(x[b].T) for x in motion.position)  # (3, m)
+        w, w1, w2 = (np.ascontiguousarray(x[b].T) for x in motion.omega)
+        twist = np.concatenate([p1 - cross(w, p), w]).T
+        twist_s = np.concatenate([p2 - cross(w1, p) - cross(w, p1), w1]).T
+        twist_ss = np.concatenate(
+            [p3 - cross(w2, p) - 2.0 * cross(w1, p1) - cross(w, p2), w2]
+        ).T
+        out[:, b] = rates_along(screws, twist, twist_s, twist_ss)
+    return out[0], out[1], out[2]
 
 
 def _arc_lengths(s: ArrayLike) -> FloatArray:
@@ -283,10 +294,10 @@ def trajectory_from_path(
 
 
 def joint_trajectory(
-    cartesian: Any,
+    cartesian: CartesianTrajectory,
     robot: RobotModel,
     placement: Placement,
-    curve: NurbsCurve | None = None,
+    curve: NurbsCurve,
     options: IkOptions | None = None,
 ) -> JointTrajectory:
     """Joint trajectory of a Cartesian trajectory (IK at every sample, analytic derivatives).
@@ -294,11 +305,11 @@ def joint_trajectory(
     Parameters
     ----------
     cartesian : CartesianTrajectory
-        Uses ``t, s, u, position, sd, sdd, sddd, period`` (and ``curve`` unless given).
+        Uses ``t, s, u, position, sd, sdd, sddd, period``.
     robot : RobotModel
     placement : Placement
-    curve : NurbsCurve, optional
-        The tool path; default ``cartesian.curve``.
+    curve : NurbsCurve
+        The tool path the trajectory was interpolated on.
     options : IkOptions, optional
 
     Returns
@@ -307,12 +318,8 @@ def joint_trajectory(
         ``q`` is the IK of the commanded positions; the derivatives are the path's analytic
         s-derivatives at each sample's ``u`` combined with the law's ``sd, sdd, sddd``.
     """
-    path_curve = curve if curve is not None else getattr(cartesian, "curve", None)
-    if path_curve is None:
-        raise InvalidInputError("curve is missing; expected the tool path of the trajectory")
     u = np.asarray(cartesian.u, dtype=float)
-    derivs = curve_derivatives_s(path_curve, u, order=4)
-    _, c1, c2, c3, c4 = derivs
+    _, c1, c2, c3, c4 = curve_derivatives_s(curve, u, order=4)
     path = joint_path_from_points(
         robot, placement, cartesian.s, cartesian.position, c1, c2, c3, c4, options=options
     )
