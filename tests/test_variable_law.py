@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import quad
 from scipy.interpolate import BSpline
 
@@ -164,3 +166,16 @@ def test_composite_law_is_continuous_at_the_joins():
     st = law.evaluate(np.array([-1.0, 0.0, law.duration, law.duration + 1.0]))
     np.testing.assert_allclose(st.s, [0.0, 0.0, length, length], atol=1e-12)
     np.testing.assert_allclose(st.v, 0.0, atol=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    v0=st.floats(0.0, 0.5), v1=st.floats(0.0, 0.5), acc=st.floats(0.05, 5.0),
+    jerk=st.floats(1.0, 100.0),
+)
+def test_velocity_change_is_the_fastest_ramp_property(v0, v1, acc, jerk):
+    time, dist = velocity_change(v0, v1, acc, jerk)
+    if float(dist) <= 1e-9:
+        return
+    ramp = plan_scurve(float(dist) * (1 + 1e-12), max(v0, v1, 1e-9), acc, jerk, v0, v1)
+    assert float(time) == pytest.approx(ramp.duration, rel=1e-9, abs=1e-12)
