@@ -78,7 +78,8 @@ class PathFunction:
         :class:`PathDerivatives`).
     curvature : callable or None
         ``curvature(s)`` -> shape (n,), the Cartesian curvature (1/m); needed only for the
-        chord-error and normal-acceleration limits.
+        chord-error and normal-acceleration limits. When None, a ``curvature`` attribute of
+        what ``joints`` returns is used (zeros if it has none).
     breaks : array_like, shape (k,)
         Arc lengths where ``q'''`` may jump (the images of the NURBS knots: a cubic NURBS is
         only C2 there). The planner puts constraint points on both sides of each.
@@ -102,13 +103,14 @@ class PathFunction:
         """Evaluate the path at arc lengths ``s`` (shape (n,), m), clipped to ``[0, L]``."""
         ss = np.clip(np.asarray(s, dtype=float).ravel(), 0.0, self.length)
         jp = self.joints(ss)
-        arrays = []
+        arrays: list[NDArray[np.float64]] = []
         for name in ("q", "q_s", "q_ss", "q_sss"):
             a = np.asarray(getattr(jp, name), dtype=float)
-            if a.ndim != 2 or a.shape[0] != ss.size:
+            expected = str(arrays[0].shape) if arrays else f"({ss.size}, m)"
+            if a.ndim != 2 or a.shape[0] != ss.size or (arrays and a.shape != arrays[0].shape):
                 raise InvalidInputError(
                     f"path returned {name} of shape {a.shape} for {ss.size} arc lengths; "
-                    f"expected ({ss.size}, m)"
+                    f"expected {expected}"
                 )
             if not np.all(np.isfinite(a)):
                 bad = int(np.argwhere(~np.isfinite(a))[0, 0])
@@ -117,7 +119,13 @@ class PathFunction:
                 )
             arrays.append(a)
         if self.curvature is None:
-            kappa = np.zeros(ss.size)
+            # a path object may carry its own curvature (e.g. PathDerivatives)
+            own = getattr(jp, "curvature", None)
+            kappa = np.zeros(ss.size) if own is None else np.abs(np.asarray(own, float).ravel())
+            if kappa.shape != ss.shape:
+                raise InvalidInputError(
+                    f"path returned curvature of shape {kappa.shape}; expected ({ss.size},)"
+                )
         else:
             kappa = np.abs(np.asarray(self.curvature(ss), dtype=float).ravel())
             if kappa.shape != ss.shape:
