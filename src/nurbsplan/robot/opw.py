@@ -41,6 +41,8 @@ that is ``e == 0`` in front and ``e == 1`` at the back.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,19 +50,19 @@ from numpy.typing import ArrayLike, NDArray
 
 from nurbsplan.errors import InvalidInputError
 from nurbsplan.robot.opw_solve import ACOS_SLACK as ACOS_SLACK  # re-exported
-from nurbsplan.robot.opw_solve import theta_solutions
+from nurbsplan.robot.opw_solve import ORTHONORMAL_ATOL as ORTHONORMAL_ATOL  # re-exported
+from nurbsplan.robot.opw_solve import OpwKernel
 
 FloatArray = NDArray[np.float64]
 
-#: Largest accepted deviation of a pose's rotation block from orthonormality (max |R^T R - I|).
-ORTHONORMAL_ATOL = 1e-6
 #: Poses solved per block. Temporaries of a few thousand samples stay below glibc's mmap
 #: threshold (128 KiB), so they are recycled from the heap instead of being mapped, faulted in
 #: and unmapped on every numpy operation, which costs up to 4x on large batches.
-IK_BLOCK = 2048
+IK_BLOCK = 8192
+#: Kernels (workspaces) kept per thread, keyed by parameters, slots and block width.
+_KERNEL_CACHE_SIZE = 4
+_KERNELS = threading.local()
 
-_TWO_PI = 2.0 * np.pi
-_ARMS = ((0, 0), (0, 1), (1, 0), (1, 1))  # (shoulder, elbow) in slot order 2 h + e
 _SLOTS = np.arange(8)
 #: Configuration flags of the 8 slots (see the module docstring).
 SLOT_FRONT = (_SLOTS >> 1) & 1 == 0
@@ -211,37 +213,21 @@ def _joint_batch(q: ArrayLike) -> tuple[FloatArray, bool]:
     return array, single
 
 
-def _pose_batch(poses: ArrayLike) -> tuple[FloatArray, bool]:
+def _pose_array(poses: ArrayLike) -> FloatArray:
+    """``poses`` as an (n, 4, 4) float array, checked for shape and finiteness."""
     array = np.asarray(poses, dtype=float)
-    single = array.ndim == 2
-    if single:
+    if array.ndim == 2:
         array = array[None]
     if array.ndim != 3 or array.shape[1:] != (4, 4):
         raise InvalidInputError(f"poses has shape {np.shape(poses)}; expected (n, 4, 4)")
-    finite = np.all(np.isfinite(array), axis=(1, 2))
-    if not np.all(finite):
-        bad = int(np.flatnonzero(~finite)[0])
-        raise InvalidInputError(f"poses[{bad}] is not finite; expected a rigid transform")
-    rot = array[:, :3, :3]
-    # The six distinct entries of R^T R - I, from the (n,) columns (reductions over the short
-    # axis or einsum are several times slower for large n).
-    col = [[rot[:, i, j] for i in range(3)] for j in range(3)]
-
-    def dot(a: int, b: int) -> FloatArray:
-        result: FloatArray = col[a][0] * col[b][0] + col[a][1] * col[b][1] + col[a][2] * col[b][2]
-        return result
-
-    error = np.abs(dot(0, 0) - 1.0)
-    for a, b, target in ((1, 1, 1.0), (2, 2, 1.0), (0, 1, 0.0), (0, 2, 0.0), (1, 2, 0.0)):
-        np.maximum(error, np.abs(dot(a, b) - target), out=error)
-    bad_rot = np.flatnonzero(error > ORTHONORMAL_ATOL)
-    if bad_rot.size:
-        k = int(bad_rot[0])
-        raise InvalidInputError(
-            f"poses[{k}] has a rotation block with max |R^T R - I| = {error[k]:.3g}; "
-            f"expected an orthonormal rotation (within {ORTHONORMAL_ATOL})"
-        )
-    return array, single
+    # One pairwise sum is finite when every entry is (NaN and inf propagate); only when it is
+    # not (also when finite entries overflow) are the poses checked one by one.
+    if not np.isfinite(np.sum(array)):
+        finite = np.all(np.isfinite(array), axis=(1, 2))
+        if not np.all(finite):
+            bad = int(np.flatnonzero(~finite)[0])
+            raise InvalidInputError(f"poses[{bad}] is not finite; expected a rigid transform")
+    return array
 
 
 def opw_theta(params: OpwParameters, q: FloatArray) -> FloatArray:
@@ -302,21 +288,40 @@ def opw_forward(params: OpwParameters, q: ArrayLike) -> FloatArray:
     return pose[0] if single else pose
 
 
-def _joints_from_theta(params: OpwParameters, theta: FloatArray) -> FloatArray:
-    """``q = sign_corrections * (theta + offsets)`` wrapped to [-pi, pi), in place.
+def _kernel(
+    params: OpwParameters, choice: tuple[tuple[int, ...], ...], width: int
+) -> OpwKernel:
+    """The kernel (workspace) for these parameters, slots and block width, from this thread's
+    cache: building one (buffers and views) costs about as much as solving 500 poses."""
+    cache: OrderedDict[tuple[object, ...], OpwKernel] | None = getattr(_KERNELS, "cache", None)
+    if cache is None:
+        cache = _KERNELS.cache = OrderedDict()
+    key = (params, choice, width)
+    kernel = cache.get(key)
+    if kernel is None:
+        kernel = cache[key] = OpwKernel(params, *choice, width)
+        while len(cache) > _KERNEL_CACHE_SIZE:
+            cache.popitem(last=False)
+    else:
+        cache.move_to_end(key)
+    return kernel
 
-    ``theta`` is joint-major, shape (6, ...). In-place floor arithmetic: np.remainder and
-    fresh temporaries cost several times more.
-    """
-    flat = theta.reshape(6, -1)
-    flat += params.offsets[:, None]
-    flat *= params.sign_corrections[:, None]
-    turns = flat * (1.0 / _TWO_PI)
-    turns += 0.5
-    np.floor(turns, out=turns)
-    turns *= _TWO_PI
-    flat -= turns
-    return theta
+
+def _solve(
+    params: OpwParameters, poses: ArrayLike, choice: tuple[tuple[int, ...], ...]
+) -> FloatArray:
+    """Joint angles (6, W, H, E, n) of ``poses`` for the slots of ``choice`` = (shoulders,
+    elbows, flips), in blocks of :data:`IK_BLOCK`."""
+    array = _pose_array(poses)
+    n = len(array)
+    shoulders, elbows, flips = choice
+    joints = np.empty((6, len(flips), len(shoulders), len(elbows), n))  # slot 4 w + 2 h + e
+    for start in range(0, n, IK_BLOCK):
+        stop = min(start + IK_BLOCK, n)
+        kernel = _kernel(params, choice, stop - start)
+        kernel.load(array[start:stop], start)
+        kernel.solve(joints[..., start:stop])
+    return joints
 
 
 def opw_inverse(params: OpwParameters, poses: ArrayLike) -> OpwSolutions:
@@ -333,13 +338,10 @@ def opw_inverse(params: OpwParameters, poses: ArrayLike) -> OpwSolutions:
     OpwSolutions
         ``q`` of shape (n, 8, 6) in rad (wrapped to [-pi, pi)), ``valid`` (n, 8) and the
         per-slot configuration flags. A single pose gives n = 1. Joint limits are not applied.
+        ``q`` is a transposed view of a joint-major (6, 8, n) array.
     """
-    array, _ = _pose_batch(poses)
-    theta = np.empty((6, 2, 4, len(array)))
-    for start in range(0, len(array), IK_BLOCK):
-        block = slice(start, start + IK_BLOCK)
-        theta[..., block] = theta_solutions(params, array[block], _ARMS, (0, 1))
-    q = _joints_from_theta(params, theta).reshape(6, 8, -1).transpose(2, 1, 0)
+    joints = _solve(params, poses, ((0, 1), (0, 1), (0, 1)))
+    q = joints.reshape(6, 8, -1).transpose(2, 1, 0)
     return OpwSolutions(
         q=q,
         valid=~np.isnan(q[..., 0]),
@@ -356,14 +358,10 @@ def opw_inverse_branch(params: OpwParameters, poses: ArrayLike, slot: int) -> Fl
     -------
     ndarray, shape (n, 6)
         Joint angles in rad wrapped to [-pi, pi); NaN rows where that branch does not exist.
+        Equal to ``opw_inverse(params, poses).q[:, slot]`` (same arithmetic); a transposed
+        view of a joint-major (6, n) array.
     """
-    config = Configuration.from_slot(slot)
-    array, _ = _pose_batch(poses)
-    arm = (((slot >> 1) & 1, slot & 1),)
-    theta = np.empty((6, 1, 1, len(array)))
-    for start in range(0, len(array), IK_BLOCK):
-        block = slice(start, start + IK_BLOCK)
-        theta[..., block] = theta_solutions(
-            params, array[block], arm, (int(config.wrist_flipped),)
-        )
-    return _joints_from_theta(params, theta)[:, 0, 0].T
+    Configuration.from_slot(slot)  # validates the slot
+    joints = _solve(params, poses, (((slot >> 1) & 1,), (slot & 1,), (slot >> 2,)))
+    result: FloatArray = joints.reshape(6, -1).T
+    return result
