@@ -5,10 +5,11 @@ limits), in one process. The headline (issue 4: target at least 20x) is
 
     ratio = (py-opw-kinematics ``Robot.inverse`` called once per pose) / (ours, all 8 solutions)
 
-per pose. The machine is shared, so the two sides are timed *interleaved*: each round runs ours
-on all poses and the peer on a fifth of them, five times, and takes the ratio of the two mean
-per-pose times of that round (both sides see the same load). The script prints every round's
-ratio and their median and range. Also timed per round, and reported the same way:
+per pose. The machine is shared, so the two sides are timed *interleaved*: each round alternates
+``CHUNKS`` times between one call of ours on all poses and the peer on the next 1/CHUNKS of
+them (each side's turns last 5-30 ms, so both see the same load), and takes the ratio of the two
+mean per-pose times of that round. The script prints every round's ratio and their median and
+range. Also timed per round, and reported the same way:
 
 - ours, one slot (:func:`nurbsplan.robot.opw.opw_inverse_branch`, what a path follower uses)
   against ``Robot.batch_inverse`` (one ranked solution per pose, one call);
@@ -19,7 +20,7 @@ It checks that both sides' 8 solutions agree (to 1e-9 rad, modulo 2 pi) before t
 times the joint path of the paper's star (IK plus analytic derivatives) on a 7000-sample grid
 (best of the rounds; no peer).
 
-Run:  /work/venv/bin/python benchmarks/bench_ik.py [--poses 10000] [--rounds 11]
+Run:  /work/venv/bin/python benchmarks/bench_ik.py [--poses 10000] [--rounds 15]
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ from nurbsplan.robot.opw import opw_forward, opw_inverse, opw_inverse_branch  # 
 from nurbsplan.robot.placement import paper_placement  # noqa: E402
 
 TARGET_RATIO = 20.0
-CHUNKS = 5  # peer chunks (and calls of ours) per round
+CHUNKS = 10  # peer chunks (and calls of ours) per round
 
 
 def seconds(fn: Callable[[], object]) -> float:
@@ -68,7 +69,7 @@ def summary(name: str, ratios: list[float]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--poses", type=int, default=10_000)
-    parser.add_argument("--rounds", type=int, default=11)
+    parser.add_argument("--rounds", type=int, default=15)
     args = parser.parse_args()
     n = args.poses
 

@@ -49,19 +49,21 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.robot.opw_kernel import ORTHONORMAL_ATOL as ORTHONORMAL_ATOL  # re-exported
+from nurbsplan.robot.opw_kernel import OpwKernel
 from nurbsplan.robot.opw_solve import ACOS_SLACK as ACOS_SLACK  # re-exported
-from nurbsplan.robot.opw_solve import ORTHONORMAL_ATOL as ORTHONORMAL_ATOL  # re-exported
-from nurbsplan.robot.opw_solve import OpwKernel
 
 FloatArray = NDArray[np.float64]
 
-#: Poses solved per block. Temporaries of a few thousand samples stay below glibc's mmap
-#: threshold (128 KiB), so they are recycled from the heap instead of being mapped, faulted in
-#: and unmapped on every numpy operation, which costs up to 4x on large batches.
+#: Largest number of poses solved per block. A block costs about 0.3 ms of fixed overhead
+#: (some 110 ufunc calls) plus its per-pose work, which grows when the kernel's work arrays
+#: (88 rows of the block width for all 8 solutions, 5.8 MB at 8192) outgrow the caches;
+#: 4096-8192 is the optimum measured (docs/robot-model.md, section 8).
 IK_BLOCK = 8192
 #: Kernels (workspaces) kept per thread, keyed by parameters, slots and block width.
 _KERNEL_CACHE_SIZE = 4
 _KERNELS = threading.local()
+_Choice = tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...]]  # shoulders, elbows, flips
 
 _SLOTS = np.arange(8)
 #: Configuration flags of the 8 slots (see the module docstring).
@@ -289,7 +291,7 @@ def opw_forward(params: OpwParameters, q: ArrayLike) -> FloatArray:
 
 
 def _kernel(
-    params: OpwParameters, choice: tuple[tuple[int, ...], ...], width: int
+    params: OpwParameters, choice: _Choice, width: int
 ) -> OpwKernel:
     """The kernel (workspace) for these parameters, slots and block width, from this thread's
     cache: building one (buffers and views) costs about as much as solving 500 poses."""
@@ -299,7 +301,7 @@ def _kernel(
     key = (params, choice, width)
     kernel = cache.get(key)
     if kernel is None:
-        kernel = cache[key] = OpwKernel(params, *choice, width)
+        kernel = cache[key] = OpwKernel(params, choice[0], choice[1], choice[2], width)
         while len(cache) > _KERNEL_CACHE_SIZE:
             cache.popitem(last=False)
     else:
@@ -308,7 +310,7 @@ def _kernel(
 
 
 def _solve(
-    params: OpwParameters, poses: ArrayLike, choice: tuple[tuple[int, ...], ...]
+    params: OpwParameters, poses: ArrayLike, choice: _Choice
 ) -> FloatArray:
     """Joint angles (6, W, H, E, n) of ``poses`` for the slots of ``choice`` = (shoulders,
     elbows, flips), in blocks of :data:`IK_BLOCK`."""
@@ -316,8 +318,12 @@ def _solve(
     n = len(array)
     shoulders, elbows, flips = choice
     joints = np.empty((6, len(flips), len(shoulders), len(elbows), n))  # slot 4 w + 2 h + e
-    for start in range(0, n, IK_BLOCK):
-        stop = min(start + IK_BLOCK, n)
+    # Equal blocks: each costs a fixed ~0.3 ms of call overhead, so n = 10,000 is better done
+    # as 2 x 5000 than as 8192 + 1808.
+    blocks = -(-n // IK_BLOCK)
+    width = -(-n // blocks) if n else 1
+    for start in range(0, n, width):
+        stop = min(start + width, n)
         kernel = _kernel(params, choice, stop - start)
         kernel.load(array[start:stop], start)
         kernel.solve(joints[..., start:stop])
