@@ -267,3 +267,89 @@ def test_round_trip_at_the_wrist_singularity() -> None:
     for slot in range(8):
         ok = sol.valid[:, slot]
         assert_allclose(opw_forward(KR16, sol.q[ok, slot]), poses[ok], rtol=0, atol=1e-12)
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    return np.remainder(angle + np.pi, 2 * np.pi) - np.pi
+
+
+@pytest.mark.parametrize("params", [KR16, GENERIC], ids=["kr16_2", "generic"])
+def test_flipped_wrist_is_the_unflipped_turned_by_pi(params: OpwParameters) -> None:
+    """[B14] Eq. 11, the identity the kernel derives slots 4-7 from: same arm joints,
+    theta4 + pi, -theta5, theta6 + pi, i.e. q4 + pi, 2 sign5 offset5 - q5, q6 + pi."""
+    sol = opw_inverse(params, opw_forward(params, _random_q(np.random.default_rng(6), 400)))
+    plain, flipped = sol.q[:, :4], sol.q[:, 4:]
+    assert np.array_equal(sol.valid[:, :4], sol.valid[:, 4:])
+    assert np.array_equal(plain[..., :3], flipped[..., :3], equal_nan=True)
+    expected = plain[..., 3:].copy()
+    expected[..., 0] += np.pi
+    expected[..., 1] = 2.0 * params.sign_corrections[4] * params.offsets[4] - expected[..., 1]
+    expected[..., 2] += np.pi
+    ok = sol.valid[:, :4]
+    # Round-off of one wrap (a few ulps of pi).
+    assert np.max(_angle_diff(flipped[..., 3:][ok], expected[ok])) < 1e-14
+    # Every missing branch is NaN in all six joints.
+    assert np.array_equal(np.isnan(sol.q).all(axis=2), ~sol.valid)
+    assert np.array_equal(np.isnan(sol.q).any(axis=2), ~sol.valid)
+
+
+def test_blocks_give_the_same_solutions_as_single_poses(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Equal blocks of at most IK_BLOCK poses, each with its own cached workspace, compute
+    exactly what one pose at a time does (elementwise arithmetic), and bad poses are named by
+    their index in the whole batch."""
+    from nurbsplan.robot import opw
+
+    poses = opw_forward(GENERIC, _random_q(np.random.default_rng(7), 23))
+    one_by_one = np.stack([opw_inverse(GENERIC, pose).q[0] for pose in poses])
+    monkeypatch.setattr(opw, "IK_BLOCK", 5)  # 5 blocks of 4-5 poses
+    assert np.array_equal(opw_inverse(GENERIC, poses).q, one_by_one, equal_nan=True)
+    assert np.array_equal(
+        opw_inverse_branch(GENERIC, poses, 6), one_by_one[:, 6], equal_nan=True
+    )
+    skewed = poses.copy()
+    skewed[17, 0, 0] += 1e-3
+    with pytest.raises(InvalidInputError, match=r"poses\[17\]"):
+        opw_inverse(GENERIC, skewed)
+
+
+def test_wrist_centre_on_the_joint_1_axis() -> None:
+    """b = 0: theta1 is free there; the convention is atan2(0, 0) = 0 (front) and pi (back),
+    and the pose is reproduced. b != 0: the centre lies inside the cylinder of radius |b|,
+    so no branch exists."""
+    pose = np.eye(4)
+    pose[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    pose[:3, 3] = [0.0, 0.0, 0.4 - KR16.c4]  # wrist centre at (0, 0, 0.4)
+    sol = opw_inverse(KR16, pose)
+    assert sol.valid[0].sum() == 8
+    theta1 = opw_theta(KR16, sol.q[0])[:, 0]
+    assert_allclose(_angle_diff(theta1, np.where(sol.front, 0.0, np.pi)), 0.0, atol=1e-15)
+    for slot in range(8):
+        assert_allclose(opw_forward(KR16, sol.q[0, slot]), pose, rtol=0, atol=ROUNDTRIP_ATOL)
+    pose[:3, 3] = [0.0, 0.0, 0.4] + GENERIC.c4 * pose[:3, 2]
+    assert not opw_inverse(GENERIC, pose).valid.any()
+
+
+def test_threads_do_not_share_work_arrays() -> None:
+    """The kernels' work arrays are cached per thread: concurrent calls (numpy releases the
+    GIL inside ufunc loops) give the serial results."""
+    import threading
+
+    batches = [opw_forward(KR16, _random_q(np.random.default_rng(10 + i), 3000)) for i in range(2)]
+    serial = [opw_inverse(KR16, poses).q for poses in batches]
+    results: list[list[np.ndarray]] = [[], []]
+    barrier = threading.Barrier(2)
+
+    def work(i: int) -> None:
+        barrier.wait()
+        for _ in range(5):
+            results[i].append(opw_inverse(KR16, batches[i]).q)
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    for i in range(2):
+        assert len(results[i]) == 5
+        for q in results[i]:
+            assert np.array_equal(q, serial[i], equal_nan=True)

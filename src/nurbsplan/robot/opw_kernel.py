@@ -89,6 +89,8 @@ class OpwKernel:
         n_h, n_e = len(shoulders), len(elbows)
         self.width, self.flips = width, flips
         self.b_is_zero = params.b == 0.0
+        self.mirrored_shoulders = self.b_is_zero and shoulders == (0, 1)
+        self.offset5_is_zero = params.offsets[4] == 0.0
         arm3 = (3, n_h, n_e)
         # Arrays that live across stages, then one pool shared by each stage's temporaries:
         # a small working set keeps the operands in cache (docs/robot-model.md, section 8).
@@ -153,7 +155,7 @@ class OpwKernel:
         scalars = {
             "c4": params.c4, "a1": params.a1, "c1": params.c1, "b_sq": params.b**2,
             "one": 1.0, "minus_one": -1.0, "zero": 0.0, "half": 0.5, "half_pi": _HALF_PI,
-            "pi": np.pi, "two_pi": _TWO_PI, "acos_bound": 1.0 + ACOS_SLACK,
+            "pi": np.pi, "two_pi": _TWO_PI, "minus_two_pi": -_TWO_PI, "acos_bound": 1.0 + ACOS_SLACK,
         }  # fmt: skip
         self.c = {name: np.array(value) for name, value in scalars.items()}  # 0-d: fast
         self.b_pair = _column([params.b, -params.b], 1)
@@ -163,19 +165,25 @@ class OpwKernel:
         self.psi_dz = _column([cos_psi, -sin_psi], 1)
         self.plus_minus = _column([1.0, -1.0], 2)
         self.minus_plus = _column([-1.0, 1.0], 2)
-        # q_i = sign_i (theta_i + offset_i), wrapped by _wrap; every kernel angle carries
-        # + pi/2: theta1 = t1 - pi/2, theta2 = (alpha - root gamma) - pi/2 + root pi/2,
-        # theta3 = root delta - root pi/2 - psi3, theta4..6 = t - pi/2.
+        # q_i = sign_i (theta_i + offset_i), wrapped by _wrap, from the kernel's angles
+        # t1 = theta1 + pi/2, a = alpha + pi/2, g = pi/2 - gamma, d = pi/2 - delta,
+        # t4 = theta4 + pi/2, t6 = theta6 + pi/2, t5 = pi/2 - theta5 (opw_solve):
+        # theta1 = t1 - pi/2; theta2 = alpha - root gamma = (a + root g) - pi/2 - root pi/2;
+        # theta3 = root delta - psi3 = -root d + root pi/2 - psi3; theta4 = t4 - pi/2,
+        # theta6 = t6 - pi/2, theta5 = -t5 + pi/2.
         self.arm_gain = _column(list(sign[:3] / _TWO_PI), 3)
         self.arm_bias = np.array([
             [_turns_bias(sign[0] * (offset[0] - _HALF_PI)) for r in self.roots],
-            [_turns_bias(sign[1] * (offset[1] - _HALF_PI + r * _HALF_PI)) for r in self.roots],
-            [_turns_bias(sign[2] * (offset[2] - r * _HALF_PI - psi3)) for r in self.roots],
+            [_turns_bias(sign[1] * (offset[1] - _HALF_PI - r * _HALF_PI)) for r in self.roots],
+            [_turns_bias(sign[2] * (offset[2] + r * _HALF_PI - psi3)) for r in self.roots],
         ]).reshape(3, 1, len(elbows), 1)  # fmt: skip
-        # The wrist stack is ordered (theta4, theta6, theta5).
-        order = [3, 5, 4]
-        self.wrist_gain = _column([sign[j] / _TWO_PI for j in order], 3)
-        self.wrist_bias = _column([_turns_bias(sign[j] * (offset[j] - _HALF_PI)) for j in order], 3)
+        # The wrist stack is ordered (t4, t6, t5).
+        self.wrist_gain = _column([sign[3] / _TWO_PI, sign[5] / _TWO_PI, -sign[4] / _TWO_PI], 3)
+        self.wrist_bias = _column([
+            _turns_bias(sign[3] * (offset[3] - _HALF_PI)),
+            _turns_bias(sign[5] * (offset[5] - _HALF_PI)),
+            _turns_bias(sign[4] * (offset[4] + _HALF_PI)),
+        ], 3)  # fmt: skip
         # Flipped q5 = wrap(2 sign5 offset5 - q5): fraction frac(c - frac5), c in [3/2, 5/2).
         self.c["flip5"] = np.array(_turns_bias(2.0 * sign[4] * offset[4]) - 0.5)
 
@@ -226,12 +234,12 @@ class OpwKernel:
         """``q_i = sign_i (theta_i + offset_i)`` wrapped to [-pi, pi), written into ``out``."""
         c, arm, frac, spare = self.c, self.arm, self.frac, self.spare
         angles = self.angles
-        # Joints 1-3, shared by both wrists: theta1, alpha - root gamma, root delta.
+        # Joints 1-3, shared by both wrists: t1, a + root g, -root d (see _constants).
         np.copyto(arm[0], self.theta1b)
         for i, root in enumerate(self.roots):
-            (np.subtract if root > 0 else np.add)(angles[0], angles[1], out=arm[1, :, i])
-            (np.copyto(arm[2, :, i], angles[2]) if root > 0
-             else np.negative(angles[2], out=arm[2, :, i]))  # fmt: skip
+            (np.add if root > 0 else np.subtract)(angles[0], angles[1], out=arm[1, :, i])
+            (np.negative(angles[2], out=arm[2, :, i]) if root > 0
+             else np.copyto(arm[2, :, i], angles[2]))  # fmt: skip
         self._fraction(arm, self.arm_gain, self.arm_bias)
         for w in range(len(self.flips)):
             np.multiply(frac, c["two_pi"], out=out[:3, w])
@@ -250,9 +258,15 @@ class OpwKernel:
             w1 = out[:, self.flips.index(1)]
             np.copysign(c["pi"], q46, out=frac[0:2])
             np.subtract(q46, frac[0:2], out=w1[3:6:2])
-            frac5 += c["half"]
-            np.subtract(c["flip5"], frac5, out=frac5)
-            np.floor(frac5, out=spare[2])
-            frac5 -= spare[2]
-            frac5 -= c["half"]
-            np.multiply(frac5, c["two_pi"], out=w1[4])
+            if self.offset5_is_zero:  # q5' = -q5, except -pi (frac5 = -1/2) stays -pi
+                np.multiply(frac5, c["minus_two_pi"], out=w1[4])
+                at_minus_pi = frac5 == -0.5
+                if at_minus_pi.any():
+                    w1[4][at_minus_pi] = -np.pi
+            else:
+                frac5 += c["half"]
+                np.subtract(c["flip5"], frac5, out=frac5)
+                np.floor(frac5, out=spare[2])
+                frac5 -= spare[2]
+                frac5 -= c["half"]
+                np.multiply(frac5, c["two_pi"], out=w1[4])

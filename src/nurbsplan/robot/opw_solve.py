@@ -11,8 +11,9 @@ arithmetic 0.3 ns per element (division 0.8, ``sqrt`` 1.4, ``copysign`` 0.8), an
 call 1-2 us of fixed overhead. Hence:
 
 - every angle is an ``atan2`` computed as ``atan(y / x) + copysign(pi/2, x)``
-  (:func:`half_turn_angle`, the angle plus pi/2 modulo 2 pi), every ``acos`` the ``atan2`` of
-  the cosine and its sine, which the angle sums need anyway;
+  (:func:`half_turn_angle`, the angle plus pi/2 modulo 2 pi), or as ``pi/2 - atan(x / y)``
+  when ``y >= 0`` (:func:`polar_complement`: theta5, and gamma and delta, whose ``acos`` is the
+  ``atan2`` of the cosine and its sine, which the angle sums need anyway);
 - each distinct value is computed once: the 8 solutions share 2 values of theta1 (one
   ``arctan`` when ``b = 0``), 2 of (alpha, gamma, delta) (one per shoulder) and 4 wrists (one
   per arm); the flipped wrist ([B14] Eq. 11) comes from the unflipped one's joint angles.
@@ -59,9 +60,21 @@ def half_turn_angle(out: FloatArray, y: FloatArray, x: FloatArray) -> None:
     out += x
 
 
+def polar_complement(out: FloatArray, y: FloatArray, x: FloatArray) -> None:
+    """``out = pi/2 - atan2(y, x)`` for ``y >= 0`` (angles in [0, pi]), as ``atan(x / y)``.
+
+    No quadrant correction is needed (``x / y`` has the sign of x) and, unlike a half-angle
+    formula, no cancellation near 0 or pi: ``y = +0`` gives ``atan(+-inf) = +-pi/2``, the
+    angles 0 and pi.
+    """
+    np.divide(x, y, out=out)
+    np.arctan(out, out=out)
+
+
 def arm_stage(ws: OpwKernel) -> None:
     """From the loaded poses (``ws.rows``, whose position rows become the wrist centre):
-    ``ws.theta1`` (H, m), ``ws.angles`` = (alpha, gamma, delta) (3, H, m), each + pi/2, and
+    ``ws.theta1`` + pi/2 (H, m), ``ws.angles`` = (alpha + pi/2, pi/2 - gamma, pi/2 - delta)
+    (3, H, m), and
     the (cos, sin) of theta1 (``ws.cs1``, (2, H, m)) and of theta23 (``ws.cs23``, (2, H, E,
     m)) ([B14] Eq. 4-9); NaN where the branch does not exist."""
     c, t3, x, y, cos, sin, work = ws.c, ws.t3, ws.x, ws.y, ws.cos, ws.sin, ws.work
@@ -140,23 +153,39 @@ def arm_stage(ws: OpwKernel) -> None:
     work *= ws.minus_plus
     for i, root in enumerate(ws.roots):
         (np.add if root > 0 else np.subtract)(sums, work, out=ws.cs23[:, :, i])
-    half_turn_angle(ws.angles, y, x)  # alpha, gamma, delta; x is overwritten
+    angles = ws.angles
+    half_turn_angle(angles[0], y[0], x[0])  # alpha + pi/2; x[0] is overwritten
+    polar_complement(angles[1:], sin, cos)  # pi/2 - gamma, pi/2 - delta
 
 
 def wrist_stage(ws: OpwKernel) -> None:
-    """``ws.wrist`` = (theta4, theta6, theta5), each + pi/2, shape (3, H, E, m) ([B14] Eq.
+    """``ws.wrist`` = (theta4 + pi/2, theta6 + pi/2, pi/2 - theta5), shape (3, H, E, m) ([B14] Eq.
     10-11): Rce = Ry(-theta23) Rz(-theta1) R = Rz(theta4) Ry(theta5) Rz(theta6) (ZYZ angles);
     m0j = row 0 of Rz(-theta1) R (per shoulder), whose row 1 is row 1 (e1j) of Rce."""
     m0, e1, e, wy, wrist = ws.m0, ws.e1, ws.e, ws.wy, ws.wrist
     c1, s1 = ws.cs1[0], ws.cs1[1]
     c23, s23 = ws.cs23[0], ws.cs23[1]
-    work = wy[:, :, 0]
-    np.multiply(ws.r0b, c1, out=m0)
-    np.multiply(ws.r1b, s1, out=work)
-    m0 += work
-    np.multiply(ws.r1b, c1, out=e1)
-    np.multiply(ws.r0b, s1, out=work)
-    e1 -= work
+    if ws.mirrored_shoulders:
+        # b = 0: the back shoulder's (cos, sin) of theta1 are the front's negated, exactly,
+        # so are its rows of Rz(-theta1) R.
+        work = wy[:, 0, 0]
+        r0, r1 = ws.r[0], ws.r[1]
+        np.multiply(r0, c1[0], out=m0[:, 0])
+        np.multiply(r1, s1[0], out=work)
+        m0[:, 0] += work
+        np.multiply(r1, c1[0], out=e1[:, 0])
+        np.multiply(r0, s1[0], out=work)
+        e1[:, 0] -= work
+        np.negative(m0[:, 0], out=m0[:, 1])
+        np.negative(e1[:, 0], out=e1[:, 1])
+    else:
+        work = wy[:, :, 0]
+        np.multiply(ws.r0b, c1, out=m0)
+        np.multiply(ws.r1b, s1, out=work)
+        m0 += work
+        np.multiply(ws.r1b, c1, out=e1)
+        np.multiply(ws.r0b, s1, out=work)
+        e1 -= work
     # e = (e00, e01, e02, x6, e22); wy = (e12, y6, sin5): the wrist angles' (y, x) are
     # (wy, e[2:5]) in the order (theta4, theta6, theta5).
     e0, e02, e12 = e[0:3], e[2], ws.e12b
@@ -182,7 +211,8 @@ def wrist_stage(ws: OpwKernel) -> None:
     np.multiply(e12, e[1], out=wrist[0])
     np.multiply(e02, ws.e11b, out=e[3])
     e[3] -= wrist[0]
-    half_turn_angle(wrist, wy, e[2:5])  # e[2:5] is overwritten
+    half_turn_angle(wrist[0:2], wy[0:2], e[2:4])  # theta4, theta6 + pi/2; e[2:4] overwritten
+    polar_complement(wrist[2], sin5, e[4])  # pi/2 - theta5
     singular = sin5 == 0.0
     if singular.any():  # exactly on the wrist singularity: take theta4 = 0
         shape = singular.shape
