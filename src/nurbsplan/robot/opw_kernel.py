@@ -155,7 +155,8 @@ class OpwKernel:
         scalars = {
             "c4": params.c4, "a1": params.a1, "c1": params.c1, "b_sq": params.b**2,
             "one": 1.0, "minus_one": -1.0, "zero": 0.0, "half": 0.5, "half_pi": _HALF_PI,
-            "pi": np.pi, "two_pi": _TWO_PI, "minus_two_pi": -_TWO_PI, "acos_bound": 1.0 + ACOS_SLACK,
+            "pi": np.pi, "two_pi": _TWO_PI, "minus_two_pi": -_TWO_PI,
+            "acos_bound": 1.0 + ACOS_SLACK,
         }  # fmt: skip
         self.c = {name: np.array(value) for name, value in scalars.items()}  # 0-d: fast
         self.b_pair = _column([params.b, -params.b], 1)
