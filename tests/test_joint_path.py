@@ -360,3 +360,17 @@ def test_joint_trajectory_of_an_exact_interpolation_equals_the_path_route() -> N
     for got, want in ((ours.q, ref.q), (ours.qd, ref.qd), (ours.qdd, ref.qdd),
                       (ours.qddd, ref.qddd)):  # fmt: skip
         assert_allclose(got, want, rtol=0, atol=1e-9 * max(1.0, np.max(np.abs(want))))
+
+
+def test_branch_unwrap_equals_numpy_unwrap() -> None:
+    """follow_branch's unwrap (whole turns by rounding) against np.unwrap (oracle), on a
+    random walk wrapped to [-pi, pi) and on steps of exactly +-pi and 3 pi."""
+    from nurbsplan.robot.branch import _unwrap
+
+    walk = np.cumsum(np.random.default_rng(8).normal(0.0, 0.4, (3000, 6)), axis=0)
+    wrapped = np.remainder(walk + np.pi, 2 * np.pi) - np.pi
+    # Corrections are whole turns summed along the path: a few ulps of 2 pi per turn.
+    assert_allclose(_unwrap(wrapped), np.unwrap(wrapped, axis=0), rtol=0, atol=1e-13)
+    assert_allclose(_unwrap(wrapped) - _unwrap(wrapped)[0], walk - walk[0], rtol=0, atol=1e-13)
+    steps = np.repeat([[0.0], [np.pi], [0.0], [-np.pi], [3 * np.pi], [0.1]], 6, axis=1)
+    assert_allclose(_unwrap(steps), np.unwrap(steps, axis=0), rtol=0, atol=1e-15)

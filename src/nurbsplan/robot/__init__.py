@@ -2,7 +2,8 @@
 in the robot's base frame, and joint paths and trajectories along a tool path.
 
 Modules: :mod:`~nurbsplan.robot.opw` (OPW forward and inverse kinematics, all 8 solutions;
-its kernel in :mod:`~nurbsplan.robot.opw_solve`),
+its kernel in :mod:`~nurbsplan.robot.opw_solve` (the equations) and
+:mod:`~nurbsplan.robot.opw_kernel` (work arrays, pose input, wrap to joint angles)),
 :mod:`~nurbsplan.robot.model` (``RobotModel``, ``JointLimits``, the KR 16-2 preset),
 :mod:`~nurbsplan.robot.placement` (workpiece and tool frames, tool orientation),
 :mod:`~nurbsplan.robot.branch` (one continuous IK branch along a path, singularity and limit

@@ -182,6 +182,19 @@ def _shift_into_limits(
     return result
 
 
+def _unwrap(q: FloatArray) -> FloatArray:
+    """``q`` (n, 6) continued across +-pi: each step between samples reduced by whole turns to
+    [-pi, pi] (``np.unwrap``'s rule, a step of exactly +-pi left as it is), 2-3x faster."""
+    turns = np.diff(q, axis=0)
+    turns *= 1.0 / _TWO_PI
+    np.rint(turns, out=turns)
+    np.cumsum(turns, axis=0, out=turns)
+    turns *= -_TWO_PI
+    result: FloatArray = q.copy()
+    result[1:] += turns
+    return result
+
+
 def follow_branch(
     params: OpwParameters,
     limits: JointLimits,
@@ -239,7 +252,7 @@ def follow_branch(
         )
         raise UnreachableError(f"the pose at {_where(ss, points, k)} is {reason}")
     _check_singularities(params, q, poses, ss, points, options, config)
-    q = np.unwrap(q, axis=0)
+    q = _unwrap(q)
     if len(q) > 1:
         step = np.abs(np.diff(q, axis=0))
         if np.any(step > options.max_step):

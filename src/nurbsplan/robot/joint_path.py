@@ -42,9 +42,9 @@ FloatArray = NDArray[np.float64]
 
 #: Largest accepted relative deviation of a sample grid from uniform spacing.
 GRID_RTOL = 1e-9
-#: Samples per block of the Jacobian work: (3, n) temporaries of up to 4096 samples stay below
-#: glibc's mmap threshold (128 KiB) and are recycled instead of mapped and unmapped per
-#: operation, several times faster for long paths (see :data:`~nurbsplan.robot.opw.IK_BLOCK`).
+#: Largest number of samples per block of the Jacobian work: (3, n) temporaries of up to 4096
+#: samples stay below glibc's mmap threshold (128 KiB) and are recycled instead of mapped and
+#: unmapped per operation, several times faster for long paths.
 JOINT_BLOCK = 4096
 
 
@@ -95,8 +95,10 @@ def joint_rates(
     """
     n = len(q)
     out = np.empty((3, n, 6))
-    for start in range(0, n, JOINT_BLOCK):
-        b = slice(start, start + JOINT_BLOCK)
+    # Equal blocks (7000 samples: 2 x 3500, not 4096 + 2904): the per-block overhead is fixed.
+    width = -(-n // -(-n // JOINT_BLOCK)) if n else 1
+    for start in range(0, n, width):
+        b = slice(start, start + width)
         screws = joint_screws(params, q[b])
         p, p1, p2, p3 = (np.ascontiguousarray(x[b].T) for x in motion.position)  # (3, m)
         w, w1, w2 = (np.ascontiguousarray(x[b].T) for x in motion.omega)
