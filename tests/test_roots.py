@@ -47,3 +47,17 @@ def test_iteration_cap_reports_not_converged() -> None:
     result = bracketed_newton(f, np.array([0.0]), np.array([1.0]), np.array([0.1]), 0.0,
                               max_iterations=3)
     assert not result.converged[0] and result.iterations == 3
+
+
+def test_a_newton_step_below_one_ulp_stops_instead_of_bisecting() -> None:
+    # ftol = 0 is out of reach for a root that is no float; once Newton sits on the nearest
+    # float its next step rounds to x itself. Stopping there, not bisecting the bracket down
+    # to a few ulps (~50 more halvings), is what makes u(s) and the projection fast and exact.
+    root = 1.0 / 3.0 + 3e-17  # between two floats
+
+    def f(x: np.ndarray, i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return 1e4 * (x - 1.0 / 3.0) - 3e-13, np.full_like(x, 1e4)
+
+    result = bracketed_newton(f, np.array([0.0]), np.array([1.0]), np.array([0.9]), ftol=0.0)
+    assert result.converged[0] and result.iterations <= 4
+    assert abs(result.x[0] - root) <= np.spacing(root)

@@ -40,7 +40,8 @@ class RootResult:
     f : ndarray, shape (m,)
         ``f(x)``.
     converged : ndarray of bool, shape (m,)
-        ``|f(x)| <= ftol`` or the bracket shrank to a few ulps.
+        ``|f(x)| <= ftol``, or the bracket shrank to a few ulps, or the Newton correction at
+        ``x`` is below half an ulp (``ftol`` is out of reach in floating point there).
     iterations : int
         Iterations used by the slowest element.
     """
@@ -95,10 +96,13 @@ def bracketed_newton(
         hi_a = np.where(fa < 0, hi[active], xa)
         lo[active], hi[active] = lo_a, hi_a
         width_tol = BRACKET_ULPS * np.spacing(np.maximum(np.abs(lo_a), np.abs(hi_a)))
-        done = (np.abs(fa) <= ftol) | (hi_a - lo_a <= width_tol)
-        converged[active[done]] = True
         with np.errstate(divide="ignore", invalid="ignore"):
             step = xa - fa / dfa
+        # A Newton correction below half an ulp rounds to x itself: no float is closer to
+        # the root (bisecting on from here would only walk the bracket down to a few ulps).
+        stalled = (dfa > 0) & (step == xa)
+        done = (np.abs(fa) <= ftol) | (hi_a - lo_a <= width_tol) | stalled
+        converged[active[done]] = True
         newton_ok = (dfa > 0) & (step > lo_a) & (step < hi_a)
         x_next = np.where(newton_ok, step, 0.5 * (lo_a + hi_a))
         keep = ~done
