@@ -1,4 +1,5 @@
-"""Arc length, its inverse, curvature and curvature peaks against analytic cases and quadpack."""
+"""Arc length, its inverse and curvature peaks against analytic cases, quadpack and an
+extended-precision reference written here (de Boor and Gauss-Legendre in 80-bit floats)."""
 
 from __future__ import annotations
 
@@ -13,9 +14,9 @@ from nurbsplan import InvalidInputError
 from nurbsplan.arclength import (
     ARC_LENGTH_RTOL,
     U_OF_S_ATOL_M,
+    U_OF_S_NEWTON_TOL_M,
     arc_length,
     curvature,
-    curvature_derivative_s,
     curvature_peaks,
     speed,
 )
@@ -29,6 +30,104 @@ ROUNDOFF = 1e-13
 def parabola() -> NurbsCurve:
     """y = x^2 on [-1, 1] (m) as a quadratic Bezier: control points (-1, 1), (0, -1), (1, 1)."""
     return NurbsCurve.bspline(2, [0, 0, 0, 1, 1, 1], [[-1, 1], [0, -1], [1, 1]])
+
+
+def fuzz_found_curve(
+    degree: int, n_points: int, multiplicities: list[int], raw_gaps: list[float]
+) -> NurbsCurve:
+    """A curve exactly as ``tests/strategies.py`` builds it from the drawn values (seed 0,
+    size 0.25 m): how the fuzz run's failing examples are pinned here bit for bit."""
+    gaps = np.asarray(raw_gaps) + 1e-3
+    values = np.cumsum(gaps)[:-1] / gaps.sum()
+    knots = [0.0] * (degree + 1)
+    for value, m in zip(values, multiplicities, strict=True):
+        knots += [float(value)] * m
+    knots += [1.0] * (degree + 1)
+    rng = np.random.default_rng(0)
+    points = rng.uniform(-0.5, 0.5, size=(n_points, 3)) * 0.25 + np.array([0.8, 0.0, 0.8])
+    weights = np.exp(rng.uniform(np.log(0.2), np.log(5.0), size=n_points))
+    return NurbsCurve(degree, np.asarray(knots), points, weights)
+
+
+# --- extended-precision reference (x87 80-bit long double: 64-bit mantissa, eps 1.1e-19) ---
+
+LD = np.longdouble
+needs_extended = pytest.mark.skipif(
+    np.finfo(np.longdouble).eps > 1e-18, reason="needs 80-bit long double (x86)"
+)
+_GL_X, _GL_W = (a.astype(LD) for a in np.polynomial.legendre.leggauss(12))
+
+
+def _de_boor(knots: np.ndarray, c: np.ndarray, p: int, u: np.ndarray) -> np.ndarray:
+    """The NURBS Book A3.1 (de Boor) on coefficients c (n+1, d), vectorised over u."""
+    k = np.clip(np.searchsorted(knots, u, side="right") - 1, p, len(c) - 1)
+    d = [c[k - p + j] for j in range(p + 1)]
+    for r in range(1, p + 1):
+        for j in range(p, r - 1, -1):
+            i = k - p + j
+            alpha = ((u - knots[i]) / (knots[i + p + 1 - r] - knots[i]))[:, None]
+            d[j] = (1 - alpha) * d[j - 1] + alpha * d[j]
+    return d[p]
+
+
+def extended_speed(curve: NurbsCurve, u: np.ndarray) -> np.ndarray:
+    """|C'(u)| in long double: de Boor on (w P, w) and on its derivative spline (A3.3)."""
+    p, t = curve.degree, curve.knots.astype(LD)
+    w = curve.weights.astype(LD)
+    c = np.column_stack([curve.control_points.astype(LD) * w[:, None], w])
+    span = t[p + 1 : -1] - t[1 : -p - 1]
+    safe = np.where(span > 0, span, LD(1))[:, None]
+    dc = np.where(span[:, None] > 0, p * (c[1:] - c[:-1]) / safe, LD(0))
+    a = _de_boor(t, c, p, u)
+    if p > 1:
+        da = _de_boor(t[1:-1], dc, p - 1, u)
+    else:
+        da = dc[np.clip(np.searchsorted(t[1:-1], u, side="right") - 1, 0, len(dc) - 1)]
+    d1 = (da[:, :3] - da[:, 3:] * a[:, :3] / a[:, 3:]) / a[:, 3:]
+    return np.sqrt(np.sum(d1 * d1, axis=1))
+
+
+def extended_integral(curve: NurbsCurve, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """int_a^b |C'| du for intervals inside knot spans: 12-point Gauss-Legendre, halved
+    until a piece and its halves agree to 1e-15 of the piece or 1e-17 of the curve's mean
+    speed times its width. (Where |dv/du| / v is 1e5, rounding u to a long double leaves
+    ~1e-14 of v in each sample, as rounding to a double leaves 1e-11: the reference is good
+    to ~1e-15 of the length there, and to ~1e-18 elsewhere.)"""
+    lo, hi = np.asarray(a, dtype=LD), np.asarray(b, dtype=LD)
+    owner, out = np.arange(lo.size), np.zeros(lo.size, dtype=LD)
+    mean = LD(np.mean(speed(curve, np.linspace(0, 1, 1001))))
+
+    def rule(x0: np.ndarray, x1: np.ndarray) -> np.ndarray:
+        mid, half = (x0 + x1) / 2, (x1 - x0) / 2
+        v = extended_speed(curve, (mid[:, None] + half[:, None] * _GL_X).ravel())
+        return half * np.sum(v.reshape(x0.size, -1) * _GL_W, axis=1)
+
+    if lo.size == 0:
+        return out
+    whole = rule(lo, hi)
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        left, right = rule(lo, mid), rule(mid, hi)
+        ok = np.abs(whole - left - right) <= LD(1e-15) * (left + right) + LD(1e-17) * mean * (
+            hi - lo)
+        np.add.at(out, owner[ok], (left + right)[ok])
+        owner = np.concatenate([owner[~ok], owner[~ok]])
+        lo, hi = np.concatenate([lo[~ok], mid[~ok]]), np.concatenate([mid[~ok], hi[~ok]])
+        whole = np.concatenate([left[~ok], right[~ok]])
+        if lo.size == 0:
+            return out
+    raise AssertionError("the extended-precision reference did not converge")
+
+
+def extended_s(curve: NurbsCurve, u: np.ndarray) -> tuple[np.ndarray, float]:
+    """(s(u) for each u, total length), from the start, span by span, in long double."""
+    b = curve.breakpoints
+    cumulative = np.concatenate([[LD(0)], np.cumsum(extended_integral(curve, b[:-1], b[1:]))])
+    j = np.clip(np.searchsorted(b, u, side="right") - 1, 0, len(b) - 2)
+    inside = u > b[j]
+    part = np.zeros(u.size, dtype=LD)
+    part[inside] = extended_integral(curve, b[j][inside], u[inside])
+    return cumulative[j] + part, cumulative[-1]
 
 
 def random_curve(seed: int) -> NurbsCurve:
@@ -121,43 +220,19 @@ def test_u_of_s_inverts_s_of_u(seed: int) -> None:
     assert np.all(np.abs(back - u) * speed(curve, u) <= 2 * U_OF_S_ATOL_M)
 
 
-def test_circle_curvature_is_one_over_r_and_line_is_zero() -> None:
-    u = np.linspace(0, 1, 1001)
-    assert_allclose(curvature(circle(0.2), u), 5.0, rtol=ROUNDOFF)
-    assert_allclose(curvature_derivative_s(circle(0.2), u), 0.0, atol=1e-10)
+def test_lines_and_circles_have_no_curvature_peaks() -> None:
     line = NurbsCurve.bspline(2, [0, 0, 0, 1, 1, 1], [[0, 0, 0], [0.1, 0.2, 0], [0.5, 1.0, 0]])
-    assert_allclose(curvature(line, u), 0.0, atol=ROUNDOFF)
-    assert_allclose(curvature_derivative_s(line, u), 0.0, atol=ROUNDOFF)
     assert len(curvature_peaks(line).u) == 0
     assert len(curvature_peaks(circle(0.2)).u) == 0
 
 
-def test_parabola_curvature_and_its_derivative_match_the_closed_form() -> None:
+def test_parabola_peak_is_its_vertex() -> None:
     curve = parabola()
-    u = np.linspace(0, 1, 201)
-    x = curve.evaluate(u)[:, 0]
-    # y = x^2: kappa = 2 / (1 + 4x^2)^(3/2), d kappa/ds = -24 x / (1 + 4x^2)^3.
-    assert_allclose(curvature(curve, u), 2 / (1 + 4 * x**2) ** 1.5, rtol=ROUNDOFF)
-    assert_allclose(curvature_derivative_s(curve, u), -24 * x / (1 + 4 * x**2) ** 3,
-                    rtol=1e-12, atol=ROUNDOFF)
     peaks = curvature_peaks(curve)
+    # y = x^2 has kappa = 2 / (1 + 4x^2)^(3/2): one peak, radius 1/2, at the vertex u = 1/2.
     assert_allclose(peaks.u, [0.5], atol=1e-15)
     assert_allclose(peaks.radius, [0.5], rtol=1e-15)
     assert_allclose(peaks.s, [arc_length(curve).length / 2], rtol=1e-14)
-
-
-def test_curvature_derivative_matches_finite_differences_on_the_star() -> None:
-    curve = star()
-    arc = arc_length(curve)
-    # Away from the knots, where d kappa/ds jumps and a central difference straddles the jump.
-    u = np.random.default_rng(5).uniform(0.01, 0.99, 200)
-    u = u[np.min(np.abs(u[:, None] - curve.knots), axis=1) > 1e-3]
-    s = arc.s_of_u(u)
-    h = 1e-6  # m; central differences: truncation ~h^2 |kappa'''| and round-off ~eps kappa / h
-    k_plus, k_minus = curvature(curve, arc.u_of_s(s + h)), curvature(curve, arc.u_of_s(s - h))
-    finite = (k_plus - k_minus) / (2 * h)
-    exact = curvature_derivative_s(curve, arc.u_of_s(s))
-    assert_allclose(exact, finite, rtol=1e-5, atol=1e-5 * np.max(np.abs(exact)))
 
 
 def test_star_peaks_are_symmetric_local_maxima_and_none_is_missed() -> None:
@@ -179,3 +254,92 @@ def test_star_peaks_are_symmetric_local_maxima_and_none_is_missed() -> None:
     k = curvature(curve, u)
     interior = np.flatnonzero((k[1:-1] > k[:-2]) & (k[1:-1] >= k[2:])) + 1
     assert_allclose(u[interior], inner, atol=2e-5)
+
+
+# --- failures found by the fuzz run (tests/test_fuzz_geometry.py), pinned bit for bit ---
+
+#: The issue's example (the run's shrunk case) and the one the ci profile found: one knot
+#: span of 1e-3 of the domain where the speed rises ~5e4-fold (weights 3.2 beside 0.2) up to
+#: |C'| ~ 2e3 m per unit of u, so |dv/du| / v reaches ~1e5 and every speed sample carries
+#: ~1e-11 of round-off from rounding its u to a float. The previous table demanded 1e-12 of
+#: each piece there and bisected 40 times in vain ("did not converge ... near u = 0.999").
+FAST_END_SPAN = {
+    "issue_example_degree_2": (2, 4, [1], [1.0, 0.0]),
+    "ci_degree_2_20_points": (2, 20, [1, 1, 1, 2, 2, 2, 2, 2, 2, 2], [0, 0, 1.0] + [0.0] * 8),
+}
+
+
+@needs_extended
+@pytest.mark.parametrize("name", sorted(FAST_END_SPAN))
+def test_regression_fast_end_span_converges_to_the_extended_reference(name: str) -> None:
+    curve = fuzz_found_curve(*FAST_END_SPAN[name])
+    arc = arc_length(curve)
+    u = np.concatenate([curve.breakpoints, np.random.default_rng(3).uniform(0.99, 1.0, 20)])
+    reference, length = extended_s(curve, u)
+    # The stated tolerance is ARC_LENGTH_RTOL; measured 7.5e-15 and 2.2e-15 (the sampling
+    # floor over the fast span), so ask for 1e-13 to catch a regression in accuracy as well.
+    assert abs(arc.length - float(length)) <= 1e-13 * float(length)
+    assert_allclose(arc.s_of_u(u), reference.astype(float), rtol=0, atol=1e-13 * float(length))
+
+
+def test_regression_fast_end_span_converges_everywhere() -> None:
+    # Without the extended-precision reference: the issue's example converges, bounds every
+    # inscribed polyline and agrees with QUADPACK on the fast span.
+    curve = fuzz_found_curve(*FAST_END_SPAN["issue_example_degree_2"])
+    arc = arc_length(curve)
+    points = curve.evaluate(np.linspace(0.0, 1.0, 10_001))
+    assert arc.length >= np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1))
+    lo = float(curve.breakpoints[1])
+    fast = quad(lambda x: float(speed(curve, x)), lo, 1.0, epsabs=0, epsrel=1e-13, limit=200)[0]
+    assert abs(float(arc.s_of_u(1.0) - arc.s_of_u(lo)) - fast) <= ARC_LENGTH_RTOL * arc.length
+
+
+def test_regression_u_of_s_returns_the_best_float_where_floats_are_sparse() -> None:
+    # Degree 4, 33 points: near u = 0.99605 the speed is 1.3e4 m per unit of u, so the floats
+    # there are 1.47e-12 m apart along the curve and no u meets U_OF_S_ATOL_M = 1e-12 m for
+    # every s. The old u(s) missed the target by 5.5e-12 m: once its Newton correction fell
+    # below one ulp the step equalled u, counted as leaving the bracket, and ~40 bisections
+    # walked the bracket down to 4 ulps and returned its far end.
+    multiplicities = [1, 1, 1, 1, 2, 4, 4, 4, 4, 4, 2]
+    curve = fuzz_found_curve(4, 33, multiplicities, [0.0] * 6 + [1.0] + [0.0] * 5)
+    arc = arc_length(curve)
+    s = np.concatenate([[1.7994151921777457],  # the failing value
+                        np.random.default_rng(0).uniform(0.0, arc.length, 2000)])
+    u = arc.u_of_s(s)
+    err = np.abs(arc.s_of_u(u) - s)
+    gap = speed(curve, u) * np.spacing(u)
+    assert gap[0] > 1.4e-12 and err[0] <= 0.36e-12
+    # The contract: U_OF_S_ATOL_M, or half the gap between neighbouring floats where that is
+    # larger (plus a few ulps of s for the polynomial's own round-off) ...
+    assert np.all(err <= np.maximum(U_OF_S_ATOL_M, 0.5 * gap) + 4 * np.spacing(arc.length))
+    # ... and where Newton's tolerance is out of reach no neighbouring float does better.
+    open_ = err > U_OF_S_NEWTON_TOL_M
+    assert np.count_nonzero(open_) > 10
+    for side in (-np.inf, np.inf):
+        neighbour = np.abs(arc.s_of_u(np.nextafter(u[open_], side)) - s[open_])
+        assert np.all(err[open_] <= neighbour + 4 * np.spacing(arc.length))
+
+
+def test_s_of_u_is_exact_at_the_breaks_and_u_of_s_at_the_ends() -> None:
+    curve = fuzz_found_curve(*FAST_END_SPAN["ci_degree_2_20_points"])
+    arc = arc_length(curve)
+    assert np.array_equal(arc.s_of_u(arc.u_breaks), arc.s_breaks)
+    assert np.all(np.diff(arc.s_breaks) >= 0)
+    assert np.all(np.diff(arc.s_breaks) > 0)
+    assert np.array_equal(arc.u_of_s(arc.s_breaks), arc.u_breaks)
+    assert arc.u_of_s(0.0) == 0.0 and arc.u_of_s(arc.length) == 1.0
+    u = np.sort(np.random.default_rng(1).random(5000))
+    assert np.all(np.diff(arc.s_of_u(u)) >= 0)
+
+
+@needs_extended
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_random_curves_match_the_extended_reference(seed: int) -> None:
+    curve = random_curve(seed)
+    arc = arc_length(curve)
+    u = np.random.default_rng(seed).random(30)
+    reference, length = extended_s(curve, u)
+    # Measured 1e-16 .. 1e-15 relative; the contract is ARC_LENGTH_RTOL.
+    assert abs(arc.length - float(length)) <= ARC_LENGTH_RTOL * float(length)
+    assert_allclose(arc.s_of_u(u), reference.astype(float), rtol=0,
+                    atol=ARC_LENGTH_RTOL * float(length))

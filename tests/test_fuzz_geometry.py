@@ -7,12 +7,11 @@ in the documented long run (``NURBSPLAN_FUZZ=long``).
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from nurbsplan.arclength import ARC_LENGTH_RTOL, U_OF_S_ATOL_M, arc_length
+from nurbsplan.arclength import U_OF_S_ATOL_M, arc_length, speed
 from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.profile import plan_scurve
 from strategies import nurbs_curves, path_limits
@@ -30,12 +29,11 @@ def test_evaluation_is_finite_everywhere(curve: NurbsCurve, seed: int) -> None:
     assert np.all(np.isfinite(derivatives))
 
 
-# Known failure (being fixed): arc_length does not converge on some valid curves with a
-# near-stationary point between large homogeneous derivatives; see docs/reliability.md.
-KNOWN_ARC_LENGTH_BUG = pytest.mark.xfail(reason="arc_length robustness fix pending", strict=False)
+# The two failures this file found on valid curves (arc_length not converging where the
+# speed varies 1e5-fold per unit of u; u(s) 4 ulps off where floats are 1.5e-12 m apart) are
+# pinned in tests/test_arclength.py::test_regression_*.
 
 
-@KNOWN_ARC_LENGTH_BUG
 @given(nurbs_curves())
 def test_arc_length_is_at_least_every_inscribed_polyline(curve: NurbsCurve) -> None:
     arc = arc_length(curve)
@@ -46,7 +44,6 @@ def test_arc_length_is_at_least_every_inscribed_polyline(curve: NurbsCurve) -> N
     assert arc.length >= polyline * (1 - 1e-10) >= chord * (1 - 1e-10)
 
 
-@KNOWN_ARC_LENGTH_BUG
 @given(nurbs_curves(), st.integers(0, 2**32 - 1))
 def test_u_of_s_is_monotone_and_inverts_s_of_u(curve: NurbsCurve, seed: int) -> None:
     arc = arc_length(curve)
@@ -55,10 +52,13 @@ def test_u_of_s_is_monotone_and_inverts_s_of_u(curve: NurbsCurve, seed: int) -> 
     u = arc.u_of_s(s)
     assert np.all(np.diff(u) >= 0)
     assert u[0] == curve.knots[0] and u[-1] == curve.knots[-1]
-    # u(s) inverts the table to U_OF_S_ATOL_M; the table itself is exact only to
-    # ARC_LENGTH_RTOL of the length, which dominates for curves longer than about 1 m.
-    atol = 2 * U_OF_S_ATOL_M + ARC_LENGTH_RTOL * arc.length
-    assert_allclose(arc.s_of_u(u), s, rtol=0, atol=atol)
+    # The contract of U_OF_S_ATOL_M: within it, or within half the arc length between the
+    # floats next to u where that gap is larger (fast parametrisations near u = 1), plus a
+    # few ulps of s for the round-off of the s(u) polynomial itself. s_of_u and u_of_s share
+    # the table, so its own accuracy (ARC_LENGTH_RTOL) does not enter the round trip.
+    gap = speed(curve, u) * np.spacing(u)
+    atol = np.maximum(U_OF_S_ATOL_M, 0.5 * gap) + 4 * np.spacing(arc.length)
+    assert np.all(np.abs(arc.s_of_u(u) - s) <= atol)
 
 
 @given(st.floats(1e-4, 10.0), path_limits(), st.integers(0, 2**32 - 1))
