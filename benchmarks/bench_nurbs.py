@@ -7,7 +7,8 @@ Run from the repository root::
 Both evaluate the same curve (the paper's star, Table 1) at the same parameters in one
 process; the script checks that the results agree (relative 1e-9) and prints the timings and
 the speed ratio (target: at least 150). It also times, for the record, the arc-length table,
-u(s) at 10,000 arc lengths and the projection of 7,000 points (no peer for these).
+u(s) and s(u) at 10,000 values (with the round-trip error of u(s)) and the projection of
+7,000 points (no peer for these).
 """
 
 from __future__ import annotations
@@ -83,10 +84,16 @@ def main() -> int:
     d = curve.derivatives(u0, order=1)
     normal = np.cross([0.0, 0.0, 1.0], d[1] / np.linalg.norm(d[1], axis=1, keepdims=True))
     points = d[0] + rng.uniform(-1e-4, 1e-4, (7000, 1)) * normal
+    t_u = best_of(20, lambda: arc.u_of_s(s))
+    t_s = best_of(20, lambda: arc.s_of_u(u))
+    round_trip = float(np.max(np.abs(arc.s_of_u(arc.u_of_s(s)) - s)))
     print("for the record (no peer):")
-    print(f"  arc-length table        {best_of(5, lambda: arc_length(curve)) * 1e3:9.3f} ms")
-    print(f"  u(s), {N_PARAMETERS} values       {best_of(5, lambda: arc.u_of_s(s)) * 1e3:9.3f} ms")
-    print(f"  s(u), {N_PARAMETERS} values       {best_of(5, lambda: arc.s_of_u(u)) * 1e3:9.3f} ms")
+    print(f"  arc-length table        {best_of(20, lambda: arc_length(curve)) * 1e3:9.3f} ms "
+          f"({len(arc.u_breaks) - 1} pieces)")
+    print(f"  u(s), {N_PARAMETERS} values       {t_u * 1e3:9.3f} ms "
+          f"({t_u / N_PARAMETERS * 1e6:.3f} us each; max |s(u(s)) - s| = {round_trip:.1e} m)")
+    print(f"  s(u), {N_PARAMETERS} values       {t_s * 1e3:9.3f} ms "
+          f"({t_s / N_PARAMETERS * 1e6:.3f} us each)")
     t_global = best_of(3, lambda: closest_point(curve, points))
     t_hint = best_of(3, lambda: closest_point(curve, points, arc, u_hint=u0))
     print(f"  projection, 7000 points {t_global * 1e3:9.3f} ms global, "

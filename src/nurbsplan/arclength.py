@@ -87,6 +87,7 @@ PEAK_PROMINENCE_RTOL = 1e-9
 _NODES = chebyshev.nodes(SERIES_POINTS)
 _FRACTIONS = 0.5 * (1.0 + _NODES)
 _TO_COEFFICIENTS = chebyshev.values_to_coefficients(SERIES_POINTS)
+_T_AT_NODES = np.polynomial.chebyshev.chebvander(_NODES, SERIES_POINTS).T  # (n + 1, n)
 
 
 def speed(curve: NurbsCurve, u: ArrayLike) -> FloatArray:
@@ -308,16 +309,15 @@ def _inverse_coefficients(table: ArcLength) -> FloatArray:
     wherever the speed varies moderately over a piece; elsewhere it is only the starting guess
     that Newton corrects. A piece without length (coincident points) gets the linear guess.
     """
-    k = len(table.u_breaks) - 1
-    j = np.repeat(np.arange(k), SERIES_POINTS)
-    s = table._s_local(j, np.tile(_NODES, k)).reshape(k, SERIES_POINTS)
-    s0, ds = table.s_breaks[:-1, None], np.diff(table.s_breaks)[:, None]
+    du = np.diff(table.u_breaks)[:, None]
+    # s - s_breaks[j] at the nodes, all pieces at once (T_k at the nodes as a matrix).
+    at_nodes = table.integral_coefficients.T @ _T_AT_NODES
+    partial = 0.5 * du * (at_nodes - table.integral_start[:, None])
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = 2.0 * (s - s0) / ds - 1.0
+        t = 2.0 * partial / np.diff(table.s_breaks)[:, None] - 1.0
     x = chebyshev.barycentric(t, np.broadcast_to(_NODES, t.shape), _NODES)
     x = np.where(np.all(np.isfinite(x), axis=1, keepdims=True), x, _NODES)
-    a, du = table.u_breaks[:-1, None], np.diff(table.u_breaks)[:, None]
-    u = a + du * np.clip(0.5 * (1.0 + x), 0.0, 1.0)
+    u = table.u_breaks[:-1, None] + du * np.clip(0.5 * (1.0 + x), 0.0, 1.0)
     return np.ascontiguousarray(_TO_COEFFICIENTS @ u.T)
 
 
