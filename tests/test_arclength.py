@@ -276,7 +276,7 @@ def test_regression_fast_end_span_converges_to_the_extended_reference(name: str)
     arc = arc_length(curve)
     u = np.concatenate([curve.breakpoints, np.random.default_rng(3).uniform(0.99, 1.0, 20)])
     reference, length = extended_s(curve, u)
-    # The stated tolerance is ARC_LENGTH_RTOL; measured 7.5e-15 and 2.2e-15 (the sampling
+    # The stated tolerance is ARC_LENGTH_RTOL; measured 1.1e-14 and 2.2e-15 (the sampling
     # floor over the fast span), so ask for 1e-13 to catch a regression in accuracy as well.
     assert abs(arc.length - float(length)) <= 1e-13 * float(length)
     assert_allclose(arc.s_of_u(u), reference.astype(float), rtol=0, atol=1e-13 * float(length))

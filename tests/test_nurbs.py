@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -93,6 +94,50 @@ def test_point_matches_textbook_recursion() -> None:
     rational /= rational.sum(axis=1, keepdims=True)
     assert_allclose(curve.basis(u), rational, atol=ROUNDOFF)
     assert_allclose(curve.evaluate(u), rational @ curve.control_points, atol=ROUNDOFF)
+
+
+def _exact_first_derivative(curve: NurbsCurve, u: float) -> list[Fraction]:
+    """C'(u) in exact rational arithmetic: de Boor on (w P, w) and on its derivative spline
+    (The NURBS Book A3.1/A3.3), then the quotient rule, all on the floats' exact values."""
+    p, t = curve.degree, [Fraction(float(k)) for k in curve.knots]
+    c = [[Fraction(float(x)) * Fraction(float(w)) for x in point] + [Fraction(float(w))]
+         for point, w in zip(curve.control_points, curve.weights, strict=True)]
+    dc = [[p * (b - a) / (t[i + p + 1] - t[i + 1]) for a, b in zip(c[i], c[i + 1], strict=True)]
+          for i in range(len(c) - 1)]
+    x = Fraction(u)
+    k = max(i for i in range(p, len(c)) if t[i] <= x)
+
+    def de_boor(knots: list[Fraction], coef: list[list[Fraction]], q: int, span: int) -> list:
+        d = [list(coef[span - q + j]) for j in range(q + 1)]
+        for r in range(1, q + 1):
+            for j in range(q, r - 1, -1):
+                i = span - q + j
+                alpha = (x - knots[i]) / (knots[i + q + 1 - r] - knots[i])
+                d[j] = [(1 - alpha) * a + alpha * b for a, b in zip(d[j - 1], d[j], strict=True)]
+        return d[q]
+
+    a = de_boor(t, c, p, k)
+    da = de_boor(t[1:-1], dc, p - 1, k - 1)
+    return [(da[i] - da[3] * a[i] / a[3]) / a[3] for i in range(3)]
+
+
+def test_fast_span_derivative_matches_exact_rational_arithmetic() -> None:
+    # The issue's fuzz-found curve: over its last span (1e-3 of the domain) |C'| rises from
+    # 0.037 to 1,903 m per unit of u. The quotient rule loses nothing there: |C'| at each float
+    # u matches exact arithmetic to a few ulps (measured 8.9e-15), so the arc-length failure
+    # was round-off in u itself (see docs/geometry.md), not cancellation in evaluation.
+    curve = NurbsCurve(
+        2, [0, 0, 0, 0.999002, 1, 1, 1],
+        [[0.83424042, -0.05755332, 0.68524338], [0.67913191, 0.07831756, 0.90318889],
+         [0.82665894, 0.05737414, 0.81090625], [0.90876811, 0.07896339, 0.67568463]],
+        [3.15958277, 0.22283357, 2.09432722, 0.35203514],
+    )
+    u = np.concatenate([np.linspace(0.999002, 1.0, 21), 0.9990098 + np.arange(5) * 2.5e-9])
+    exact = np.array([[float(x) for x in _exact_first_derivative(curve, float(v))] for v in u])
+    got = curve.evaluate(u, nu=1)
+    size = np.linalg.norm(exact, axis=1)
+    assert size.min() < 0.04 and size.max() > 1900
+    assert np.all(np.linalg.norm(got - exact, axis=1) <= 1e-13 * size)
 
 
 def test_shapes_follow_u() -> None:
