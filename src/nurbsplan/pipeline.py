@@ -22,7 +22,6 @@ from typing import Any
 
 import numpy as np
 
-from nurbsplan.arclength import curvature
 from nurbsplan.dynamics import (
     DynamicsModel,
     Payload,
@@ -44,7 +43,7 @@ from nurbsplan.optimize import (
 )
 from nurbsplan.profile import plan_scurve
 from nurbsplan.robot.joint_path import JointTrajectory, joint_path, trajectory_from_path
-from nurbsplan.scenario import Scenario
+from nurbsplan.scenario import Scenario, anchored
 from nurbsplan.variable import (
     PathFunction,
     VariableLimits,
@@ -52,6 +51,7 @@ from nurbsplan.variable import (
     VariablePlan,
     plan_variable,
 )
+from nurbsplan.variable.robot_path import robot_limits, robot_path
 
 #: Sampled tangential feedrate, acceleration and jerk may exceed F_max, A_m, J_m by this
 #: relative amount (round-off of the law's evaluation).
@@ -224,18 +224,13 @@ def _require(plan: VerifiedPlan) -> VerifiedPlan:
 
 
 def joint_path_function(scenario: Scenario) -> PathFunction:
-    """The scenario's joint path as a :class:`~nurbsplan.variable.PathFunction` (exact IK)."""
-    curve, arc = scenario.curve, scenario.arc
-    breaks = arc.s_of_u(np.unique(curve.knots))
-
-    def joints(s: np.ndarray) -> Any:
-        return joint_path(curve, scenario.robot, scenario.placement, s, arc=arc,
-                          options=scenario.ik)
-
-    def kappa(s: np.ndarray) -> np.ndarray:
-        return np.asarray(curvature(curve, arc.u_of_s(s)))
-
-    return PathFunction(arc.length, joints, kappa, breaks)
+    """The scenario's joint path as a :class:`~nurbsplan.variable.PathFunction` (exact IK on
+    the scenario's anchored IK branch, :func:`nurbsplan.variable.robot_path.robot_path`)."""
+    if scenario.ik is None or scenario.ik.configuration is None or scenario.ik.seed is None:
+        scenario = anchored(scenario)
+    assert scenario.ik is not None  # anchored() sets it
+    return robot_path(scenario.curve, scenario.robot, scenario.placement, scenario.arc,
+                      scenario.ik)
 
 
 @dataclass(frozen=True, eq=False)
@@ -249,17 +244,8 @@ class VariableOutcome:
 
 def variable_limits(scenario: Scenario) -> VariableLimits:
     """The scenario's limits in the variable planner's terms."""
-    lim = scenario.limits
-    return VariableLimits(
-        joint_velocity=lim.velocity,
-        joint_acceleration=lim.acceleration,
-        joint_jerk=lim.jerk,
-        feedrate=scenario.feedrate_max,
-        acceleration=scenario.acceleration,
-        jerk=scenario.jerk,
-        chord_error=scenario.chord_error,
-        normal_acceleration=scenario.normal_acceleration,
-    )
+    return robot_limits(scenario.limits, scenario.feedrate_max, scenario.acceleration,
+                        scenario.jerk, scenario.chord_error, scenario.normal_acceleration)
 
 
 def plan_variable_feedrate(scenario: Scenario) -> VariableOutcome:

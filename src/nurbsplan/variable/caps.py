@@ -35,10 +35,12 @@ SegmentPlanner = Callable[[float, float, float, float, float, float], LawLike]
 CAP_LENGTH_SLACK = 1e-12
 #: Bisection steps of the kinematic cap speed (relative resolution 2**-40).
 CAP_BISECTIONS = 40
-#: Adaptation rounds of a cap's acceleration, jerk and speed against the joint limits.
-CAP_ROUNDS = 24
 #: Factor by which a cap's speed is lowered when lowering its A and J does not help.
 CAP_SPEED_STEP = 0.85
+#: The cap search lowers the speed down to this (m/s) before it gives up. As the speed goes to
+#: zero a cap from rest tends to the rest state, where the A and J chosen below hold every
+#: joint limit with the margin, so the search ends with a cap long before this.
+CAP_MIN_SPEED = 1e-7
 #: A cap's A and J may be lowered to this fraction of their values at rest, no further: a cap
 #: that would need more is too long, and a slower, shorter cap leaves the rest to the spline.
 CAP_LIMIT_FLOOR = 0.8
@@ -122,9 +124,11 @@ def kinematic_cap_speed(
     at_start: bool,
     segment: SegmentPlanner,
     v_max: float,
+    reach: float | None = None,
 ) -> float:
-    """Largest cap speed ``<= v_max`` whose cap stays under ``limit`` and from whose end the
-    plan can still brake to ``limit`` everywhere ahead (and to rest at the far end).
+    """Largest cap speed ``<= v_max`` whose cap stays under ``limit``, ends before ``reach``
+    (m from its end of the path; default the whole length) and from whose end the plan can
+    still brake to ``limit`` everywhere ahead (and to rest at the far end).
 
     Both conditions grow monotonically harder with the speed, so bisection finds the bound.
     ``s_grid``/``limit`` (shape (n,)) are the velocity-limit curve; for an end cap the scan runs
@@ -136,9 +140,11 @@ def kinematic_cap_speed(
     sg_ext = np.concatenate([sg, [length]])
     lim_ext = np.concatenate([lim, [0.0]])
 
+    far = length if reach is None else min(length, reach)
+
     def ok(v: float) -> bool:
         d, law = make_cap(segment, v, acceleration, jerk, True)
-        if d >= length:
+        if d >= far:
             return False
         t = np.linspace(0.0, law.duration, 257)
         st = law.evaluate(t)
@@ -188,14 +194,24 @@ def choose_cap(
     segment: SegmentPlanner,
     at_start: bool,
     v_max: float = np.inf,
+    reach: float | None = None,
 ) -> Cap:
     """The fastest cap (start or end) that holds every limit on its fine samples.
 
     Starts from the tangential limits ``A_m``, ``J_m``, lowered to what the joints allow at rest
     (``|q'_i| sdd <= A_i``, ``|q'_i| sddd <= J_i`` at the path's end point, with the margin),
-    and the kinematic speed bound; while a joint limit fails, lowers the cap's jerk (joint
-    jerk) or acceleration (joint acceleration) down to ``CAP_LIMIT_FLOOR`` of those values,
-    and otherwise its speed.
+    and the kinematic speed bound (the cap ends before ``reach``, m from its end of the path);
+    while a joint limit fails, lowers the cap's jerk (joint jerk) or acceleration (joint
+    acceleration) down to ``CAP_LIMIT_FLOOR`` of those values, and otherwise its speed, down to
+    ``CAP_MIN_SPEED``. The search is complete: as the speed goes to zero the cap tends to the
+    rest state, where the starting A and J hold every joint limit with the margin.
+
+    Raises
+    ------
+    InfeasibleError
+        If no cap down to ``CAP_MIN_SPEED`` holds (at rest the tangential ``J_m`` alone breaks
+        a joint's jerk limit only if that joint's limit is 0; in practice: a path whose end
+        point cannot be left at all).
     """
     m = options.margin
     end = path.evaluate(np.array([0.0 if at_start else path.length]))
@@ -204,11 +220,10 @@ def choose_cap(
         acc = float(min(limits.acceleration, np.min(m * limits.joint_acceleration / q1)))
         jerk = float(min(limits.jerk, np.min(m * limits.joint_jerk / q1)))
     acc_floor, jerk_floor = CAP_LIMIT_FLOOR * acc, CAP_LIMIT_FLOOR * jerk
-    speed = kinematic_cap_speed(s_grid, limit, path.length, acc, jerk, at_start, segment, v_max)
+    speed = kinematic_cap_speed(s_grid, limit, path.length, acc, jerk, at_start, segment, v_max,
+                                reach)
     worst = np.inf
-    for _ in range(CAP_ROUNDS):
-        if speed < options.min_feedrate:
-            break
+    while speed >= CAP_MIN_SPEED:
         length, law = make_cap(segment, speed, acc, jerk, at_start)
         r = cap_ratios(law, at_start, path, limits, options)
         joint = {k: v for k, v in r.items() if k.startswith("joint")}
@@ -230,7 +245,7 @@ def choose_cap(
         else:
             speed *= CAP_SPEED_STEP
         speed = min(speed, kinematic_cap_speed(s_grid, limit, path.length, acc, jerk, at_start,
-                                               segment, speed))
+                                               segment, speed, reach))
     side = "start" if at_start else "end"
     raise InfeasibleError(
         f"no S-curve from rest at the path's {side} holds the limits: last try at "

@@ -125,6 +125,19 @@ class SquaredFeedrateSpline:
         return ProfileState(tt, s - self.s_start, v, 0.5 * x1, 0.5 * v * x2)
 
 
+@dataclass(frozen=True)
+class Rest:
+    """At rest for ``duration`` seconds (a dwell at a stop; ``s`` stays 0)."""
+
+    duration: float
+
+    def evaluate(self, t: ArrayLike) -> ProfileState:
+        """Zero motion at times ``t`` (s)."""
+        tt = np.asarray(t, dtype=float).ravel()
+        z = np.zeros(tt.size)
+        return ProfileState(tt, z, z, z, z)
+
+
 @dataclass(frozen=True, eq=False)
 class LawPiece:
     """A feedrate law placed at ``start_time`` (s) and ``start_s`` (m) of the whole plan."""

@@ -100,8 +100,20 @@ class PathFunction:
         object.__setattr__(self, "breaks", b)
 
     def evaluate(self, s: ArrayLike) -> PathDerivatives:
-        """Evaluate the path at arc lengths ``s`` (shape (n,), m), clipped to ``[0, L]``."""
+        """Evaluate the path at arc lengths ``s`` (shape (n,), m), clipped to ``[0, L]``.
+
+        ``joints`` is called with the arc lengths in increasing order (a joint path that
+        follows an IK branch needs them in path order); the results come back in the order
+        of ``s``.
+        """
         ss = np.clip(np.asarray(s, dtype=float).ravel(), 0.0, self.length)
+        if ss.size > 1 and np.any(np.diff(ss) < 0.0):
+            order = np.argsort(ss, kind="stable")
+            p = self.evaluate(ss[order])
+            back = np.empty_like(order)
+            back[order] = np.arange(order.size)
+            return PathDerivatives(ss, p.q[back], p.q_s[back], p.q_ss[back], p.q_sss[back],
+                                   p.curvature[back])
         jp = self.joints(ss)
         arrays: list[NDArray[np.float64]] = []
         for name in ("q", "q_s", "q_ss", "q_sss"):
@@ -134,6 +146,28 @@ class PathFunction:
                 )
         q, q_s, q_ss, q_sss = arrays
         return PathDerivatives(ss, q, q_s, q_ss, q_sss, curvature=kappa)
+
+    def section(self, start: float, end: float, inset: float = 0.0) -> PathFunction:
+        """The stretch ``[start, end]`` as a path of its own (arc length from ``start``).
+
+        Arc lengths are clipped to ``[start + inset, end - inset]`` at the ends that are inside
+        this path (not at 0 or L), so that an end at a break sees the derivatives of its own
+        side (a plan stops at a corner; ``inset`` moves ``q`` by ``|q'| inset``).
+        """
+        lo = start + (inset if start > 0.0 else 0.0)
+        hi = end - (inset if end < self.length else 0.0)
+        if not (0.0 <= start < end <= self.length and lo < hi):
+            raise InvalidInputError(
+                f"section [{start!r}, {end!r}] m of a path of length {self.length!r} m; "
+                "expected 0 <= start < end <= length"
+            )
+
+        def joints(s: NDArray[np.float64]) -> PathDerivatives:
+            p = self.evaluate(np.clip(s + start, lo, hi))
+            return PathDerivatives(s, p.q, p.q_s, p.q_ss, p.q_sss, p.curvature)
+
+        inner = self.breaks[(self.breaks > start) & (self.breaks < end)] - start
+        return PathFunction(end - start, joints, None, inner)
 
 
 def path_from_samples(

@@ -1,53 +1,50 @@
-"""The variable-feedrate planner: caps, sequential LP, 1 kHz check and safety loop.
+"""The variable-feedrate planner: breaks, stretches, the 1 kHz check and the constant safeguard.
 
 Stages (see docs/variable-feedrate.md):
 
 1. evaluate the path on a grid and build the velocity-limit curve (:mod:`.limit_curve`);
-2. choose the S-curve caps from and to rest (:mod:`.caps`);
-3. optimise the squared feedrate between the caps by the sequential LP (:mod:`.programme`),
-   keeping the fastest iterate;
-4. check every limit at every sample (:mod:`.verify`); where a sample fails, add it as a
-   constraint point, tighten the margin around it and re-solve (the safety loop);
-5. return a :class:`VariablePlan` whose ``feasible`` flag is the check's verdict. A plan that
+2. measure the derivative jumps at the path's breaks (:mod:`.breaks`): the plan stops at the
+   C0 ones (corners) and caps the speed at the C1 ones;
+3. plan every stretch between stops from rest to rest (:mod:`.stretch`: S-curve caps, the
+   sequential LP, the sample check and its safety loop), joined by dwells that put each
+   stretch's start on the sample grid;
+4. check the whole law at every sample (:mod:`.verify`);
+5. the safeguard (:mod:`.baseline`): unless the plan is clearly faster than any constant
+   feedrate, search the fastest constant-feedrate S-curve that passes the same check, and
+   return it if it is faster (or if there is no feasible variable plan);
+6. return a :class:`VariablePlan` whose ``feasible`` flag is the check's verdict. A plan that
    fails the check is never flagged feasible.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from nurbsplan.errors import InfeasibleError
-from nurbsplan.variable.basis import BREAK_OFFSET, knot_breakpoints
-from nurbsplan.variable.caps import Cap, SegmentPlanner, choose_cap, make_cap, peak_speed
-from nurbsplan.variable.law import LawPiece, SquaredFeedrateSpline, VariableFeedrateLaw
+from nurbsplan.errors import InfeasibleError, InvalidInputError
+from nurbsplan.variable.baseline import (
+    BASELINE_TRIGGER,
+    constant_baseline,
+    constant_feedrate_estimate,
+)
+from nurbsplan.variable.basis import BREAK_OFFSET
+from nurbsplan.variable.breaks import PathBreaks, path_breaks
+from nurbsplan.variable.caps import SegmentPlanner
+from nurbsplan.variable.law import LawPiece, Rest, VariableFeedrateLaw
 from nurbsplan.variable.limit_curve import VelocityLimitCurve, velocity_limit_curve
 from nurbsplan.variable.limits import VariableLimits, VariableOptions
-from nurbsplan.variable.path import PathDerivatives, PathFunction
-from nurbsplan.variable.programme import (
-    BoundFunction,
-    Programme,
-    build_programme,
-    solve_programme,
-)
+from nurbsplan.variable.path import PathFunction
+from nurbsplan.variable.stretch import StretchPlan, plan_stretch, planning_grid
 from nurbsplan.variable.verify import SampleCheck, WorstRatio, check_law
 
 #: A limit counts as binding when its worst sample ratio reaches this value.
 BINDING_RATIO = 0.98
-#: Caps end at most at this fraction of the velocity-limit curve (near the curve the joint
-#: acceleration and jerk budgets are used up by the speed alone and the spline could not brake).
-CAP_LIMIT_FRACTION = 0.9
-#: Factor on the cap speeds when the LP between them is infeasible.
-CAP_RETRY_FACTOR = 0.85
-#: Attempts at lowering the cap speeds before the plan is declared infeasible.
-CAP_RETRIES = 8
-#: Caps closer than this fraction of the path length meet: the plan is a single S-curve peak.
-CAPS_MEET_RTOL = 1e-9
-#: Neighbourhood (in knot spacings) around a failing sample whose margin a repair tightens.
-REPAIR_SPREAD = 2.0
+#: Without a feasible variable plan, the constant safeguard tries S-curves of at most this
+#: many samples (200 s at 1 kHz).
+BASELINE_MAX_SAMPLES = 200_000
 
 
 def default_segment_planner() -> SegmentPlanner:
@@ -86,6 +83,10 @@ class VariablePlan:
         Duration (s) of each successful LP iterate.
     message : str
         What happened, in one line.
+    breaks : PathBreaks
+        The measured derivative jumps at the path's breaks (stops at the C0 ones).
+    constant_feedrate : float or None
+        The feedrate (m/s) of the constant S-curve the safeguard found, if it searched one.
     """
 
     law: VariableFeedrateLaw
@@ -99,6 +100,8 @@ class VariablePlan:
     planning_time: float
     history: tuple[float, ...]
     message: str
+    breaks: PathBreaks
+    constant_feedrate: float | None = None
 
     def require_feasible(self) -> VariablePlan:
         """Return self, or raise :class:`InfeasibleError` naming the worst violation."""
@@ -112,82 +115,45 @@ class VariablePlan:
         )
 
 
-def _grid(path: PathFunction, n: int) -> NDArray[np.float64]:
-    g = np.linspace(0.0, path.length, n)
-    b = path.breaks
-    return np.unique(np.concatenate([g, b - BREAK_OFFSET, b + BREAK_OFFSET]))
-
-
-def _bounds(
-    limits: VariableLimits, options: VariableOptions
-) -> tuple[BoundFunction, BoundFunction]:
-    """Functions PathDerivatives -> (hard, cruise) speed bounds with the planning margin."""
-    m = options.margin
-
-    def curve(p: PathDerivatives) -> VelocityLimitCurve:
-        return velocity_limit_curve(p, limits, options.period)
-
-    def hard(p: PathDerivatives) -> NDArray[np.float64]:
-        c = curve(p)
-        return np.minimum.reduce([
-            c.feedrate, m * c.chord, np.sqrt(m) * c.normal,
-            m * c.joint_velocity.min(axis=1),
-        ])
-
-    def cruise(p: PathDerivatives) -> NDArray[np.float64]:
-        c = curve(p)
-        return np.minimum.reduce([
-            hard(p), np.sqrt(m) * c.joint_acceleration.min(axis=1),
-            np.cbrt(m) * c.joint_jerk.min(axis=1),
-        ])
-
-    return hard, cruise
-
-
-def _law(
-    caps: tuple[Cap, Cap], spline: SquaredFeedrateSpline | None, length: float
-) -> VariableFeedrateLaw:
-    c0, c1 = caps
-    pieces = [LawPiece(0.0, 0.0, c0.law, "start cap")]
-    t, s = c0.law.duration, c0.length
-    if spline is not None:
-        pieces.append(LawPiece(t, s, spline, "spline"))
-        t, s = t + spline.duration, s + spline.length
-    pieces.append(LawPiece(t, length - c1.length, c1.law, "end cap"))
-    return VariableFeedrateLaw(tuple(pieces), length)
-
-
 def _binding(check: SampleCheck) -> tuple[WorstRatio, ...]:
     return tuple(sorted((w for w in check.worst if w.ratio >= BINDING_RATIO),
                         key=lambda w: -w.ratio))
 
 
-class _Optimiser:
-    """Runs the sequential LP on one stretch and keeps the fastest iterate."""
-
-    def __init__(self, prog: Programme, limits: VariableLimits, options: VariableOptions):
-        self.prog, self.limits, self.options = prog, limits, options
-        self.solves = 0
-        self.history: list[float] = []
-
-    def run(self, u0: NDArray[np.float64]) -> SquaredFeedrateSpline | None:
-        """The fastest spline over the trust schedule (None if the first LP is infeasible)."""
-        best: SquaredFeedrateSpline | None = None
-        u = u0
-        for k in range(len(self.options.trust_growth) + 1):
-            sol = solve_programme(self.prog, u, self.limits)
-            self.solves += 1
-            if sol.coefficients is None:
-                break
-            spline = SquaredFeedrateSpline(self.prog.knots, sol.coefficients)
-            self.history.append(spline.duration)
-            if best is None or spline.duration < best.duration:
-                best = spline
-            if k == len(self.options.trust_growth):
-                break
-            x = spline.x(self.prog.points)
-            u = np.minimum(self.prog.hard**2, self.options.trust_growth[k] * x)
-        return best
+def _stretches(
+    path: PathFunction, limits: VariableLimits, opts: VariableOptions,
+    segment: SegmentPlanner, breaks: PathBreaks,
+    grid: tuple[NDArray[np.float64], VelocityLimitCurve],
+) -> tuple[VariableFeedrateLaw, SampleCheck, list[StretchPlan]]:
+    """Plan every stretch between stops and join them (one stretch: no join, no re-check;
+    ``grid`` is the whole path's planning grid and velocity-limit curve)."""
+    rough = breaks.rough()
+    edges = np.concatenate([[0.0], breaks.stops, [path.length]])
+    if edges.size == 2:
+        one = plan_stretch(path, limits, opts, segment, rough, grid)
+        return one.law, one.check, [one]
+    plans: list[StretchPlan] = []
+    pieces: list[LawPiece] = []
+    t = 0.0
+    for k, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
+        inside = (rough.s > a) & (rough.s < b)
+        local = PathBreaks(rough.s[inside] - a, rough.q_s_jump[inside],
+                           rough.q_ss_jump[inside], rough.continuity[inside],
+                           rough.speed[inside])
+        plan = plan_stretch(path.section(a, b, inset=BREAK_OFFSET), limits, opts, segment,
+                            local)
+        plans.append(plan)
+        pieces.extend(LawPiece(t + p.start_time, a + p.start_s, p.law, p.kind)
+                      for p in plan.law.pieces)
+        t += plan.law.duration
+        if k < edges.size - 2:
+            # rest until the next grid time: the next stretch's samples are its own check's
+            dwell = float(np.ceil(t / opts.period - 1e-9) * opts.period - t)
+            if dwell > 0.0:
+                pieces.append(LawPiece(t, b, Rest(dwell), "stop"))
+                t += dwell
+    law = VariableFeedrateLaw(tuple(pieces), path.length)
+    return law, check_law(law, path, limits, opts.period, opts.tolerance), plans
 
 
 def plan_variable(
@@ -207,107 +173,76 @@ def plan_variable(
     options : VariableOptions, optional
         Numerical options.
     segment_planner : callable, optional
-        ``(length, feedrate, acceleration, jerk, v_start, v_end) -> law`` for the S-curve caps;
-        defaults to :func:`nurbsplan.profile.plan_scurve`.
+        ``(length, feedrate, acceleration, jerk, v_start, v_end) -> law`` for the S-curve caps
+        and the constant safeguard; defaults to :func:`nurbsplan.profile.plan_scurve`.
 
     Returns
     -------
     VariablePlan
-        ``feasible`` is the verdict of the sample check at ``options.period``.
+        ``feasible`` is the verdict of the sample check at ``options.period``. Its duration is
+        never longer than that of the fastest constant-feedrate S-curve (``F``, ``A_m``,
+        ``J_m``) that passes the same check (the safeguard, :mod:`nurbsplan.variable.baseline`).
 
     Raises
     ------
     InfeasibleError
         If no cap from or to rest holds the limits, or the LP has no solution even with slow
-        caps.
+        caps, and no constant-feedrate S-curve passes the check either.
     """
     t_start = time.perf_counter()
     opts = options or VariableOptions()
     segment = segment_planner or default_segment_planner()
-    if path.evaluate(np.array([0.0])).q.shape[1] != limits.n_joints:
-        from nurbsplan.errors import InvalidInputError
-
+    joints = path.evaluate(np.array([0.0])).q.shape[1]
+    if joints != limits.n_joints:
         raise InvalidInputError(
-            f"path has {path.evaluate(np.array([0.0])).q.shape[1]} joints but limits have "
-            f"{limits.n_joints}; expected the same"
+            f"path has {joints} joints but limits have {limits.n_joints}; expected the same"
         )
-    s_grid = _grid(path, opts.grid_points)
+    s_grid = planning_grid(path, opts.grid_points)
     curve = velocity_limit_curve(path.evaluate(s_grid), limits, opts.period)
-    hard_fn, cruise_fn = _bounds(limits, opts)
-    joint_cruise = np.minimum(np.sqrt(opts.margin) * curve.joint_acceleration.min(axis=1),
-                              np.cbrt(opts.margin) * curve.joint_jerk.min(axis=1))
-    cap_curve = np.minimum(curve.hard, CAP_LIMIT_FRACTION * joint_cruise)
     _require_min_feedrate(curve, opts)
-    L = path.length
-    solves, repairs = 0, 0
-    history: list[float] = []
-    v_cap = np.inf
-    last: tuple[VariableFeedrateLaw, SampleCheck] | None = None
-    for _attempt in range(CAP_RETRIES + 1):
-        c0 = choose_cap(path, limits, opts, s_grid, cap_curve, segment, True, v_cap)
-        c1 = choose_cap(path, limits, opts, s_grid, cap_curve, segment, False, v_cap)
-        if c0.length + c1.length >= L * (1.0 - CAPS_MEET_RTOL):
-            vp = peak_speed(L, c0.acceleration, c0.jerk, c1.acceleration, c1.jerk)
-            d0, law0 = make_cap(segment, vp, c0.acceleration, c0.jerk, True)
-            d1, law1 = make_cap(segment, vp, c1.acceleration, c1.jerk, False)
-            caps = (Cap(vp, c0.acceleration, c0.jerk, d0, law0, True, c0.worst_ratio),
-                    Cap(vp, c1.acceleration, c1.jerk, L - d0, law1, False, c1.worst_ratio))
-            law = _law(caps, None, L)
-            check = check_law(law, path, limits, opts.period, opts.tolerance)
-            if check.passed:
-                return _result(law, check, curve, solves, 0, history, t_start,
-                               "rest-to-rest S-curve (no interior stretch)")
-            last = (law, check)
-            v_cap = vp * CAP_RETRY_FACTOR
-            continue
-        caps = (c0, c1)
-        s_a, s_b = c0.length, L - c1.length
-        x_a, x_b = c0.speed**2, c1.speed**2
-        floor = min(opts.min_feedrate**2, x_a, x_b)
-        bp = knot_breakpoints(s_grid, curve.limit, s_a, s_b, opts.knot_time, opts.knot_min,
-                              opts.knot_max)
-        prog = build_programme(path, bp, opts.collocation, np.empty(0), hard_fn, cruise_fn,
-                               opts.margin, x_a, x_b, floor)
-        opt = _Optimiser(prog, limits, opts)
-        spline = opt.run(np.minimum(prog.cruise, prog.hard) ** 2)
-        solves += opt.solves
-        history.extend(opt.history)
-        if spline is None:
-            v_cap = min(c0.speed, c1.speed) * CAP_RETRY_FACTOR
-            continue
-        law = _law(caps, spline, L)
-        check = check_law(law, path, limits, opts.period, opts.tolerance)
-        while not check.passed and repairs < opts.max_repairs:
-            bad_s = check.s[check.violating_samples()]
-            if np.any((bad_s < s_a) | (bad_s > s_b)):
-                break  # a cap fails: slower caps below
-            repairs += 1
-            prog = _repair(prog, check, path, opts, hard_fn, cruise_fn)
-            # cap at the current speed: the repaired LP may only slow down, and sqrt(u) is then
-            # the current sd, so the jerk rows are tight where nothing failed
-            u = np.minimum(prog.hard**2, np.maximum(spline.x(prog.points), floor))
-            sol = solve_programme(prog, u, limits)
-            solves += 1
-            if sol.coefficients is None:
-                break  # the fix needs slower caps
-            spline = SquaredFeedrateSpline(prog.knots, sol.coefficients)
-            history.append(spline.duration)
-            law = _law(caps, spline, L)
-            check = check_law(law, path, limits, opts.period, opts.tolerance)
-        msg = "caps + squared-feedrate spline" + (f", {repairs} repairs" if repairs else "")
-        if check.passed or repairs >= opts.max_repairs:
-            return _result(law, check, curve, solves, repairs, history, t_start, msg)
-        last = (law, check)
-        v_cap = min(c0.speed, c1.speed) * CAP_RETRY_FACTOR
-    if last is not None:
-        return _result(last[0], last[1], curve, solves, repairs, history, t_start,
-                       f"gave up after {CAP_RETRIES} lower cap speeds")
-    raise InfeasibleError(
-        "no plan found: the linear programme between the caps stays infeasible after "
-        f"{CAP_RETRIES} lower cap speeds (last cap speed {v_cap * 1e3:.4g} mm/s); the smallest "
-        f"velocity-limit value is {float(np.min(curve.limit)) * 1e3:.4g} mm/s at "
-        f"s = {float(curve.s[np.argmin(curve.limit)]) * 1e3:.4g} mm "
-        f"({curve.binding(int(np.argmin(curve.limit)))})"
+    breaks = path_breaks(path, limits, opts.period)
+    law: VariableFeedrateLaw | None = None
+    check: SampleCheck | None = None
+    plans: list[StretchPlan] = []
+    error: InfeasibleError | None = None
+    try:
+        law, check, plans = _stretches(path, limits, opts, segment, breaks, (s_grid, curve))
+    except InfeasibleError as exc:
+        error = exc
+    stops = breaks.stops.size
+    msg = "; ".join(dict.fromkeys(p.message for p in plans)) or "no variable plan"
+    if stops:
+        msg += f"; {stops} stop{'s' if stops > 1 else ''} at corners"
+    n_rough = int(np.sum(breaks.continuity == 1))
+    if n_rough:
+        msg += f"; {n_rough} C1 break{'s' if n_rough > 1 else ''} capped"
+    good = law is not None and check is not None and check.passed
+    # the safeguard: the constant S-curve, unless the plan is clearly faster than any
+    f_est = constant_feedrate_estimate(curve, path.length, limits)
+    d_est = segment(path.length, f_est, limits.acceleration, limits.jerk, 0.0, 0.0).duration
+    f_const: float | None = None
+    if law is None or not good or law.duration > BASELINE_TRIGGER * d_est:
+        f_min = (path.length / law.duration if law is not None and good
+                 else path.length / (BASELINE_MAX_SAMPLES * opts.period))
+        base = constant_baseline(path, limits, opts, segment, f_est, f_min)
+        if base is not None:
+            f_const = base.feedrate
+            if law is None or not good or base.law.duration < law.duration:
+                law = VariableFeedrateLaw((LawPiece(0.0, 0.0, base.law, "constant S-curve"),),
+                                          path.length)
+                check = base.check
+                msg = (f"constant-feedrate S-curve at F = {base.feedrate * 1e3:.6g} mm/s "
+                       f"(safeguard; the variable plan: {msg})")
+    if law is None or check is None:
+        raise error or InfeasibleError("no plan found")
+    return VariablePlan(
+        law=law, duration=law.duration, feasible=check.passed, check=check,
+        binding=_binding(check), limit_curve=curve,
+        iterations=sum(p.solves for p in plans), repairs=sum(p.repairs for p in plans),
+        planning_time=time.perf_counter() - t_start,
+        history=tuple(h for p in plans for h in p.history),
+        message=msg + ("" if check.passed else "; FAILS the sample check"),
+        breaks=breaks, constant_feedrate=f_const,
     )
 
 
@@ -327,45 +262,3 @@ def _require_min_feedrate(curve: VelocityLimitCurve, opts: VariableOptions) -> N
             f"{curve.s[k] * 1e3:.4g} mm ({which}); expected at least min_feedrate = "
             f"{opts.min_feedrate * 1e3:.4g} mm/s"
         )
-
-
-def _repair(
-    prog: Programme, check: SampleCheck, path: PathFunction, opts: VariableOptions,
-    hard_fn: BoundFunction, cruise_fn: BoundFunction,
-) -> Programme:
-    """Add the failing samples as constraint points and tighten the margin around them.
-
-    Within ``REPAIR_SPREAD`` knot spacings of a failing sample whose worst ratio is ``r``, the
-    margin becomes ``margin / r`` (times 0.999); overlapping neighbourhoods take the largest
-    ``r``, they do not compound.
-    """
-    bad = check.violating_samples()
-    s_bad = check.s[bad]
-    worst = np.ones(bad.size)
-    for arr in check.ratios.values():
-        r = arr if arr.ndim == 1 else arr.max(axis=1)
-        worst = np.maximum(worst, r[bad])
-    bp = np.unique(prog.knots)
-    new = build_programme(path, bp, opts.collocation, np.concatenate([prog.points, s_bad]),
-                          hard_fn, cruise_fn, opts.margin, prog.x_start, prog.x_end,
-                          prog.x_floor)
-    margin = np.interp(new.points, prog.points, prog.margin)
-    spread = REPAIR_SPREAD * opts.knot_max
-    near = np.abs(new.points[:, None] - s_bad[None, :]) <= spread
-    r_near = np.max(np.where(near, worst[None, :], 1.0), axis=1)
-    tightened = np.where(r_near > 1.0, margin / r_near * 0.999, margin)
-    return replace(new, margin=np.minimum(margin, tightened))
-
-
-def _result(
-    law: VariableFeedrateLaw, check: SampleCheck, curve: VelocityLimitCurve, solves: int,
-    repairs: int, history: list[float], t_start: float, message: str,
-) -> VariablePlan:
-    feasible = check.passed
-    if not feasible:
-        message += "; FAILS the sample check"
-    return VariablePlan(
-        law=law, duration=law.duration, feasible=feasible, check=check,
-        binding=_binding(check), limit_curve=curve, iterations=solves, repairs=repairs,
-        planning_time=time.perf_counter() - t_start, history=tuple(history), message=message,
-    )

@@ -9,7 +9,11 @@ constraint point ``s_k`` (``x_k = B0 c``, ``x'_k = B1 c``, ``x''_k = B2 c``):
 - joint acceleration: ``|q''_i x + q'_i x' / 2| <= A_i`` (linear and exact);
 - tangential acceleration ``|x' / 2| <= A_m`` on the coefficients of ``x'`` (exact between the
   points too, by the convex hull property) and jerk ``sd |x'' / 2| <= J_m``;
-- joint jerk ``sd |q'''_i x + 3/2 q''_i x' + 1/2 q'_i x''| <= J_i``.
+- joint jerk ``sd |q'''_i x + 3/2 q''_i x' + 1/2 q'_i x''| <= J_i``;
+- at a C1 break ``b`` where ``q''`` jumps by ``D`` (:mod:`nurbsplan.variable.breaks`), at the
+  points within three sample periods of travel of it, also
+  ``|sd (q'''_i x + 3/2 q''_i x' + 1/2 q'_i x'') + (3/4) D_i x(b) / T| <= J_i``: the sampled
+  (finite-difference) jerk of the jump for every phase of the samples, linear in ``c``.
 
 The jerk rows carry the factor ``sd = sqrt(x)``. Replacing it by ``sqrt(u_k)`` while imposing
 ``x_k <= u_k`` gives an *inner* (conservative) linear approximation, so every solution holds the
@@ -46,6 +50,7 @@ from nurbsplan.variable.basis import (
     design_matrix,
     quadrature_weights,
 )
+from nurbsplan.variable.breaks import KINK_RTOL, QUADRATIC_KERNEL_PEAK, PathBreaks
 from nurbsplan.variable.limits import VariableLimits
 from nurbsplan.variable.path import PathDerivatives, PathFunction
 
@@ -57,6 +62,10 @@ HIGHS_OPTIONS = {"simplex_dual_edge_weight_strategy": "devex"}
 
 #: Rows whose worst-case value stays below this fraction of their bound are dropped.
 PRUNE_FRACTION = 1.0
+#: Constraint points on each side of a C1 break, spread evenly over its window.
+WINDOW_POINTS = 3
+#: Safety factor on the half-width of a C1 break's window (three sample periods of travel).
+WINDOW_SLACK = 1.2
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,6 +95,17 @@ class Programme:
         point.
     basis : ndarray, shape (3, p, 4)
         Values, first and second derivatives of those 4 basis functions at each point.
+    rough : PathBreaks
+        The C1 breaks inside the stretch (``q''`` jumps there).
+    window : ndarray of int, shape (p,)
+        Index into ``rough`` of the break whose window (:func:`break_window`) holds the
+        point, -1 for none.
+    rough_first : ndarray of int, shape (k,)
+        First active coefficient at each C1 break.
+    rough_basis : ndarray, shape (k, 4)
+        Values of those basis functions at each C1 break (``x(b) = rough_basis . c``).
+    period : float
+        Sample period ``T`` (s) of the check.
     """
 
     knots: NDArray[np.float64]
@@ -99,6 +119,11 @@ class Programme:
     x_floor: float
     first: NDArray[np.intp]
     basis: NDArray[np.float64]
+    rough: PathBreaks
+    window: NDArray[np.intp]
+    rough_first: NDArray[np.intp]
+    rough_basis: NDArray[np.float64]
+    period: float
 
     @property
     def n_coefficients(self) -> int:
@@ -135,6 +160,28 @@ def _blocks(points: NDArray[np.float64], knots: NDArray[np.float64]) -> tuple[ND
     return first.astype(np.intp), basis
 
 
+def break_window(breaks: PathBreaks, limits: VariableLimits, period: float
+                 ) -> NDArray[np.float64]:
+    """Half-width (m) of the stretch around each break that the stencils straddling it see.
+
+    The stencils whose samples straddle the break reach ``3 T`` to either side of it in time;
+    the speed there is at most the speed bound at the break (``sqrt(2)`` times the cap of the
+    jump alone, or the hard bound, whichever is lower: see :mod:`nurbsplan.variable.breaks`)
+    plus ``3 T A_m``; ``WINDOW_SLACK`` on top.
+    """
+    v = np.minimum(np.sqrt(2.0) * breaks.speed_cap(limits, period), breaks.speed)
+    return np.asarray(WINDOW_SLACK * 3.0 * period * (v + 3.0 * period * limits.acceleration),
+                      dtype=float)
+
+
+def window_points(breaks: PathBreaks, half_width: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``WINDOW_POINTS`` constraint points on each side of every break, out to the
+    half-width (the points just beside the break come from the collocation)."""
+    frac = np.arange(1, WINDOW_POINTS + 1) / WINDOW_POINTS
+    off = half_width[:, None] * frac[None, :]
+    return np.concatenate([(breaks.s[:, None] - off).ravel(), (breaks.s[:, None] + off).ravel()])
+
+
 def build_programme(
     path: PathFunction,
     breakpoints: NDArray[np.float64],
@@ -146,21 +193,87 @@ def build_programme(
     x_start: float,
     x_end: float,
     x_floor: float,
+    rough: PathBreaks,
+    limits: VariableLimits,
+    period: float,
 ) -> Programme:
     """Assemble the constraint points and evaluate the path and the basis there.
 
-    ``hard_fn`` and ``cruise_fn`` map :class:`PathDerivatives` to speed bounds (m/s).
+    ``hard_fn`` and ``cruise_fn`` map :class:`PathDerivatives` to speed bounds (m/s); ``rough``
+    holds the C1 breaks (those outside ``breakpoints`` are ignored).
     """
+    lo, hi = breakpoints[0], breakpoints[-1]
+    inside = (rough.s > lo) & (rough.s < hi)
+    keep = np.flatnonzero(inside)
+    rough = PathBreaks(rough.s[keep], rough.q_s_jump[keep], rough.q_ss_jump[keep],
+                       rough.continuity[keep], rough.speed[keep])
+    half = break_window(rough, limits, period)
     pts = collocation_points(breakpoints, per_interval, path.breaks)
-    extra = extra_points[(extra_points > breakpoints[0]) & (extra_points < breakpoints[-1])]
+    extra = np.concatenate([extra_points, window_points(rough, half)])
+    extra = extra[(extra > lo) & (extra < hi)]
     pts = np.unique(np.concatenate([pts, extra]))
     p = path.evaluate(pts)
     hard = np.asarray(hard_fn(p), dtype=np.float64)
     cruise = np.asarray(cruise_fn(p), dtype=np.float64)
     knots = clamped_knots(breakpoints)
     first, basis = _blocks(pts, knots)
+    window = np.full(pts.size, -1, dtype=np.intp)
+    if rough.s.size:
+        near = np.abs(pts[:, None] - rough.s[None, :])
+        k = np.argmin(near, axis=1)
+        inwin = near[np.arange(pts.size), k] <= half[k] * (1.0 + 1e-12)
+        window[inwin] = k[inwin]
+    if rough.s.size:
+        r_first, r_basis = _blocks(rough.s, knots)
+    else:
+        r_first, r_basis = np.empty(0, dtype=np.intp), np.empty((1, 0, DEGREE + 1))
     return Programme(knots, pts, p, hard, cruise, np.full(pts.size, margin), x_start, x_end,
-                     x_floor, first, basis)
+                     x_floor, first, basis, rough, window, r_first, r_basis[0], float(period))
+
+
+def _break_rows(prog: Programme, limits: VariableLimits, xref: float, su: NDArray
+                ) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """The sampled-jerk rows of the C1 breaks: values and columns, each shape (r, 8)."""
+    at = np.flatnonzero(prog.window >= 0)
+    if at.size == 0:
+        return np.empty((0, 2 * (DEGREE + 1))), np.empty((0, 2 * (DEGREE + 1)), dtype=np.intp)
+    p, m = prog.path, prog.margin
+    b0, b1, b2 = prog.basis
+    k = prog.window[at]
+    ar = np.arange(DEGREE + 1)
+    cols_pt = prog.first[at][:, None] + ar[None, :]
+    cols_b = prog.rough_first[k][:, None] + ar[None, :]
+    vals: list[NDArray[np.float64]] = []
+    cols: list[NDArray[np.intp]] = []
+    speed = prog.rough.speed[k]
+    for i in range(limits.n_joints):
+        jump = prog.rough.q_ss_jump[k, i]
+        lim = m[at] * limits.joint_jerk[i]
+        # the jumps that matter (breaks.KINK_RTOL), as in the classification
+        matters = (QUADRATIC_KERNEL_PEAK * np.abs(jump) * speed**2 / prog.period
+                   > KINK_RTOL * limits.joint_jerk[i]) & np.isfinite(lim)
+        if not np.any(matters):
+            continue
+        row = (p.q_sss[at, i, None] * b0[at] + 1.5 * p.q_ss[at, i, None] * b1[at]
+               + 0.5 * p.q_s[at, i, None] * b2[at]) * (xref * su[at] / lim)[:, None]
+        spike = (QUADRATIC_KERNEL_PEAK * jump / prog.period * xref / lim)[:, None] \
+            * prog.rough_basis[k]
+        block = np.concatenate([row, spike], axis=1)[matters]
+        cc = np.concatenate([cols_pt, cols_b], axis=1)[matters]
+        vals.extend([block, -block])
+        cols.extend([cc, cc])
+    if not vals:
+        return np.empty((0, 2 * (DEGREE + 1))), np.empty((0, 2 * (DEGREE + 1)), dtype=np.intp)
+    # sd is only bounded above (by sqrt(u)), and the row is linear in sd: it must also hold at
+    # sd -> 0, i.e. the jump alone: (3/4) |D_i| x(b) / T <= margin J_i (the speed cap)
+    margin = np.array([np.min(m[prog.window == j]) for j in range(prog.rough.s.size)])
+    cap = prog.rough.speed_cap(limits, prog.period)
+    cap_row = prog.rough_basis * (xref / (margin * cap**2))[:, None]
+    ok = np.isfinite(cap) & (margin > 0)
+    pad = np.zeros((int(ok.sum()), DEGREE + 1))
+    vals.append(np.concatenate([cap_row[ok], pad], axis=1))
+    cols.append(np.concatenate([prog.rough_first[ok, None] + ar[None, :]] * 2, axis=1))
+    return np.concatenate(vals), np.concatenate(cols)
 
 
 def solve_programme(
@@ -199,28 +312,29 @@ def solve_programme(
         worst_j = np.abs(d3) * u + 3.0 * np.abs(d2) * a_m + np.abs(d1) * j_m
         add(d3[:, None] * b0 + 1.5 * d2[:, None] * b1 + 0.5 * d1[:, None] * b2, j_i,
             worst_j > PRUNE_FRACTION * j_i)
-    # x <= u and x >= floor, one-sided
+    # x <= u, one-sided (x >= floor is a bound on the coefficients, below)
     values.append(b0 * (xref / u)[:, None])
-    firsts.append(prog.first)
-    values.append(-b0 * (xref / prog.x_floor))
     firsts.append(prog.first)
     vals = np.concatenate(values)
     cols = np.concatenate(firsts)[:, None] + np.arange(DEGREE + 1)[None, :]
-    n_block = vals.shape[0]
-    rows = np.repeat(np.arange(n_block), DEGREE + 1)
-    b_ub = np.ones(n_block)
-    b_ub[-prog.points.size:] = -1.0
-    block_matrix = sp.csr_array((vals.ravel(), (rows, cols.ravel())),
-                                shape=(n_block, prog.n_coefficients))
+    rough_vals, rough_cols = _break_rows(prog, limits, xref, su)
+    n_block, n_rough = vals.shape[0], rough_vals.shape[0]
+    n = prog.n_coefficients
+    rows = np.concatenate([np.repeat(np.arange(n_block), DEGREE + 1),
+                           np.repeat(np.arange(n_block, n_block + n_rough), 2 * (DEGREE + 1))])
+    block_matrix = sp.csr_array(
+        (np.concatenate([vals.ravel(), rough_vals.ravel()]),
+         (rows, np.concatenate([cols.ravel(), rough_cols.ravel()]))),
+        shape=(n_block + n_rough, n))
+    b_ub = np.ones(n_block + n_rough)
     # |sdd| = |x'| / 2 <= A_m on the derivative's coefficients: holds between the points too.
     deriv = derivative_coefficients(prog.knots) * (0.5 * xref / (float(np.max(m))
                                                                  * limits.acceleration))
     a_ub = sp.vstack([block_matrix, deriv, -deriv], format="csc")
     b_ub = np.concatenate([b_ub, np.ones(2 * deriv.shape[0])])
-    n = prog.n_coefficients
-    lower = np.zeros(n)
-    # A B-spline lies in the convex hull of its coefficients, so bounding every coefficient by
-    # F_max^2 holds the feedrate exactly between the constraint points too.
+    # A B-spline lies in the convex hull of its coefficients: coefficients within
+    # [floor, F_max^2] hold floor <= x <= F_max^2 between the constraint points too.
+    lower = np.full(n, prog.x_floor / xref)
     upper = np.full(n, limits.feedrate**2 / xref)
     # clamped spline: x(s_a) = c_0, x'(s_a) ~ c_1 - c_0; same at the end
     for idx, val in ((0, prog.x_start), (1, prog.x_start), (n - 2, prog.x_end),

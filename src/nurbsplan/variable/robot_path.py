@@ -1,75 +1,43 @@
-"""The planner on a robot: a NURBS tool path at a placement, and the end-to-end check.
+"""The planner on a robot: a NURBS tool path at a placement as the planner's path function.
 
-:func:`robot_path` turns ``(curve, robot, placement)`` into the planner's path function: the
-joint path is the robot module's (:func:`nurbsplan.robot.joint_path.joint_path_from_points` on
-the curve's arc-length derivatives) evaluated wherever the planner asks (closed-form IK plus
-analytic Jacobian derivatives, no table), the curvature is ``|C' x C''|`` from the same
-derivatives, and the breaks are the arc lengths of the curve's interior
-knots (a cubic NURBS is only C2 there, so ``q'''`` jumps).
+:func:`robot_path` turns ``(curve, robot, placement)`` into the planner's
+:class:`~nurbsplan.variable.path.PathFunction`: the joint path is the robot module's
+(:func:`nurbsplan.robot.joint_path.joint_path_from_points` on the curve's arc-length
+derivatives, one ``u(s)`` solve per call) evaluated wherever the planner asks (closed-form IK
+plus analytic Jacobian derivatives, no table), the curvature is ``|C' x C''|`` from the same
+derivatives, and the breaks are the arc lengths of the curve's interior knots (where the
+planner measures the jumps of ``q'`` and ``q''``, :mod:`nurbsplan.variable.breaks`).
 
-:func:`check_on_robot` is the independent final word shared with the constant-feedrate plan:
-exact interpolation of the law at the sample period (:func:`nurbsplan.interpolate.
-interpolate_exact`), IK at every sample (:func:`nurbsplan.robot.joint_path.joint_trajectory`)
-and :func:`nurbsplan.limits.check_limits` (position range, velocity, acceleration, jerk; the
-analytic derivatives and the finite differences of the sampled ``q``).
+The IK branch: :func:`~nurbsplan.robot.joint_path.joint_path` picks the branch (and the 2 pi
+shifts of the wrist joints) at the first sample of each call, and the planner evaluates the
+path in many calls that start at different arc lengths. So :func:`robot_path` takes the
+scenario's IK options, whose configuration and seed :func:`nurbsplan.scenario.anchored` fixes
+from the solution at ``s = 0`` (the one mechanism for the whole pipeline); the end-to-end check
+(:func:`nurbsplan.pipeline.verify_law`) uses the same options.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from nurbsplan.arclength import ArcLength, arc_length
-from nurbsplan.interpolate import interpolate_exact
-from nurbsplan.limits import LIMIT_RTOL, LimitReport, check_limits
+from nurbsplan.errors import InvalidInputError
 from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.robot.branch import IkOptions
-from nurbsplan.robot.joint_path import (
-    JointTrajectory,
-    curve_derivatives_s,
-    joint_path,
-    joint_path_from_points,
-    joint_trajectory,
-)
+from nurbsplan.robot.joint_path import curve_derivatives_s, joint_path_from_points
 from nurbsplan.robot.model import JointLimits, RobotModel
 from nurbsplan.robot.placement import Placement
 from nurbsplan.variable.limits import VariableLimits
 from nurbsplan.variable.path import PathDerivatives, PathFunction
-from nurbsplan.variable.verify import LawLike
-
-
-def pin_branch(
-    curve: NurbsCurve,
-    robot: RobotModel,
-    placement: Placement,
-    arc: ArcLength | None = None,
-    options: IkOptions | None = None,
-) -> IkOptions:
-    """IK options that fix the branch the whole path follows.
-
-    :func:`~nurbsplan.robot.joint_path.joint_path` picks the branch (and the 2 pi shifts of the
-    wrist joints) at the first sample of each call, so calls starting at different arc lengths
-    could follow different branches. This applies the robot module's rule once, from ``s = 0``,
-    and returns options with that ``configuration`` and the start's joint angles as ``seed``.
-    """
-    base = options if options is not None else IkOptions()
-    if base.configuration is not None and base.seed is not None:
-        return base
-    table = arc if arc is not None else arc_length(curve)
-    probe = joint_path(curve, robot, placement, np.linspace(0.0, table.length, 65), arc=table,
-                       options=base)
-    return replace(base, configuration=probe.configuration,
-                   seed=tuple(float(x) for x in probe.q[0]))
 
 
 def robot_path(
     curve: NurbsCurve,
     robot: RobotModel,
     placement: Placement,
-    arc: ArcLength | None = None,
-    options: IkOptions | None = None,
+    arc: ArcLength | None,
+    options: IkOptions,
 ) -> PathFunction:
     """The joint path of ``curve`` on ``robot`` at ``placement`` as a :class:`PathFunction`.
 
@@ -81,17 +49,26 @@ def robot_path(
         Kinematics (the limits are passed separately, see :func:`robot_limits`).
     placement : Placement
         Workpiece and tool frames.
-    arc : ArcLength, optional
-        The curve's arc-length table (built if not given).
-    options : IkOptions, optional
-        IK branch choice (default: the robot module's rule at ``s = 0``). The branch is pinned
-        (:func:`pin_branch`) so every evaluation follows the same one; give
-        :func:`check_on_robot` the same pinned options.
+    arc : ArcLength or None
+        The curve's arc-length table (built if None).
+    options : IkOptions
+        The IK branch, anchored at ``s = 0``: ``configuration`` and ``seed`` set, as
+        :func:`nurbsplan.scenario.anchored` sets the scenario's ``ik``.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``options`` does not fix the branch (configuration or seed missing).
     """
+    if options.configuration is None or options.seed is None:
+        raise InvalidInputError(
+            f"options has configuration={options.configuration!r}, seed={options.seed!r}; "
+            "expected both set (the scenario's ik, anchored at s = 0 by "
+            "nurbsplan.scenario.anchored), so that every evaluation follows one IK branch"
+        )
     table = arc if arc is not None else arc_length(curve)
     knots = np.asarray(curve.breakpoints, dtype=float)[1:-1]
     breaks = np.asarray(table.s_of_u(knots), dtype=float) if knots.size else np.empty(0)
-    options = pin_branch(curve, robot, placement, table, options)
 
     def joints(s: NDArray[np.float64]) -> PathDerivatives:
         # one u(s) solve per call: the joint path and the curvature share the derivatives
@@ -114,7 +91,8 @@ def robot_limits(
     """:class:`VariableLimits` from a robot's joint limits and the tool-path limits (SI).
 
     The position range is not a planner limit (the joint path already lies inside it, or
-    :func:`~nurbsplan.robot.joint_path.joint_path` raises); :func:`check_on_robot` checks it.
+    :func:`~nurbsplan.robot.joint_path.joint_path` raises); the end-to-end check
+    (:func:`nurbsplan.pipeline.verify_law`) checks it.
     """
     return VariableLimits(
         joint_velocity=joint.velocity,
@@ -126,32 +104,3 @@ def robot_limits(
         chord_error=chord_error,
         normal_acceleration=normal_acceleration,
     )
-
-
-@dataclass(frozen=True, eq=False)
-class RobotCheck:
-    """The end-to-end check of a law on a robot: the joint trajectory and its limit report."""
-
-    trajectory: JointTrajectory
-    report: LimitReport
-
-    @property
-    def passed(self) -> bool:
-        return self.report.passed
-
-
-def check_on_robot(
-    law: LawLike,
-    curve: NurbsCurve,
-    robot: RobotModel,
-    placement: Placement,
-    period: float = 1e-3,
-    arc: ArcLength | None = None,
-    tolerance: float = LIMIT_RTOL,
-    options: IkOptions | None = None,
-) -> RobotCheck:
-    """Interpolate ``law`` exactly, run the IK at every sample and check ``robot.limits``."""
-    table = arc if arc is not None else arc_length(curve)
-    cart = interpolate_exact(curve, law, period=period, arc=table)
-    traj = joint_trajectory(cart, robot, placement, curve, options=options)
-    return RobotCheck(traj, check_limits(traj, robot.limits, tolerance=tolerance))

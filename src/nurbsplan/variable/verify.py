@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nurbsplan.interpolate import FeedrateLaw, sample_times
+from nurbsplan.robot.joint_path import finite_difference_derivatives
 from nurbsplan.variable.limits import VariableLimits
 from nurbsplan.variable.path import PathDerivatives, PathFunction
 
@@ -171,13 +172,14 @@ class SampleCheck:
 
 def _finite_differences(q: NDArray, period: float) -> tuple[NDArray, NDArray, NDArray]:
     """Backward differences of samples (n, m) with the robot at rest before the first and after
-    the last sample (as :func:`nurbsplan.limits.check_limits` with ``at_rest=True``): the
-    stencils that end after the last sample count at the last sample."""
+    the last sample, as :func:`nurbsplan.limits.check_limits` with ``at_rest=True``: the
+    robot module's :func:`~nurbsplan.robot.joint_path.finite_difference_derivatives` on the
+    samples extended by three copies of the last, and the stencils that end after the last
+    sample count at the last sample (their largest magnitude)."""
     n = q.shape[0]
-    padded = np.concatenate([np.repeat(q[:1], 3, axis=0), q, np.repeat(q[-1:], 3, axis=0)])
+    extended = np.concatenate([q, np.repeat(q[-1:], 3, axis=0)])
     out = []
-    for order in (1, 2, 3):
-        d = np.diff(padded, n=order, axis=0)[3 - order :] / period**order
+    for d in finite_difference_derivatives(extended, period, start_at_rest=True):
         body = d[:n].copy()
         body[-1] = np.max(np.abs(d[n - 1 :]), axis=0)
         out.append(body)
