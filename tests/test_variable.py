@@ -14,6 +14,8 @@ import pytest
 from nurbsplan.errors import InfeasibleError, InvalidInputError
 from nurbsplan.profile import plan_scurve
 from nurbsplan.variable import (
+    PathDerivatives,
+    PathFunction,
     VariableLimits,
     VariableOptions,
     check_law,
@@ -266,3 +268,63 @@ def test_safety_loop_repairs_violations_between_constraint_points(seed):
     assert repaired.feasible and repaired.repairs >= 1
     _assert_holds(repaired.law, path, limits)
     assert repaired.duration <= unrepaired.duration * 1.05  # local fixes, not a slow-down
+
+
+def _parabola_path(a: float, length: float) -> PathFunction:
+    """q1 = a s^2 / 2, q2 = s: q'' = a from the start while q'(0) = (0, 1)."""
+
+    def joints(s: np.ndarray) -> PathDerivatives:
+        n = s.size
+        return PathDerivatives(
+            s, np.column_stack([0.5 * a * s**2, s]), np.column_stack([a * s, np.ones(n)]),
+            np.column_stack([np.full(n, a), np.zeros(n)]), np.zeros((n, 2)), np.zeros(n))
+
+    return PathFunction(length, joints)
+
+
+def test_cap_search_goes_as_slow_as_the_start_needs():
+    # joint 1's jerk 3 q'' sd sdd + q' sddd allows only a crawl from rest: the start cap must
+    # end below min_feedrate (1 mm/s), where the search used to give up
+    path = _parabola_path(300.0, 0.01)
+    limits = VariableLimits([50, 50], [500, 500], [0.01, 1e4], 0.3, 1.0, 20.0)
+    plan = plan_variable(path, limits, FAST)
+    assert plan.feasible, plan.message
+    cap = plan.law.pieces[0]
+    assert cap.kind == "start cap"
+    assert cap.law.evaluate(np.array([cap.law.duration])).v[0] < FAST.min_feedrate
+    _assert_holds(plan.law, path, limits)
+    # no constant S-curve exists (rest jerk |q'(L)| J_m breaks joint 1 at the end)
+    assert plan.constant_feedrate is None
+
+
+def test_safeguard_returns_the_constant_scurve_when_it_is_faster():
+    # a straight line whose joint velocity binds everywhere: the LP plans to margin 0.995 of
+    # it, the constant S-curve at F = V / |q'| = 0.1 m/s uses all of it
+    limits = VariableLimits([0.06, 0.08], [500, 500], [1e5, 1e5], 1.0, 0.5, 20.0)
+    path = line_path(0.4, np.array([0.6, -0.8]))
+    plan = plan_variable(path, limits, FAST)
+    reference = plan_scurve(0.4, 0.1, 0.5, 20.0)
+    assert plan.feasible and "safeguard" in plan.message
+    assert plan.constant_feedrate == pytest.approx(0.1, rel=1e-6)
+    assert plan.duration <= reference.duration * (1 + 1e-6)
+    _assert_holds(plan.law, path, limits)
+
+
+def test_safeguard_stands_in_when_the_variable_planner_finds_nothing(monkeypatch):
+    from nurbsplan.variable import planner
+
+    def no_plan(*args, **kwargs):
+        raise InfeasibleError("no variable plan (test)")
+
+    monkeypatch.setattr(planner, "plan_stretch", no_plan)
+    path = sine_path(0.1, 0.05, 30.0, 1.0)
+    plan = plan_variable(path, LIMITS2, FAST)
+    assert plan.feasible and plan.message.startswith("constant-feedrate S-curve")
+    _assert_holds(plan.law, path, LIMITS2)
+    # it is the fastest constant S-curve: 0.1 % faster fails the check
+    faster = plan_scurve(path.length, plan.constant_feedrate * 1.001, LIMITS2.acceleration,
+                         LIMITS2.jerk)
+    assert not check_law(faster, path, LIMITS2, PERIOD, CHECK_RTOL).passed
+    with_path_limits = dataclasses.replace(LIMITS2, joint_jerk=np.array([1e-6, 1e-6]))
+    with pytest.raises(InfeasibleError, match="test"):
+        plan_variable(path, with_path_limits, FAST)  # no S-curve from rest either
