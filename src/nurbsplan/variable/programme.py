@@ -62,6 +62,12 @@ HIGHS_OPTIONS = {"simplex_dual_edge_weight_strategy": "devex"}
 
 #: Rows whose worst-case value stays below this fraction of their bound are dropped.
 PRUNE_FRACTION = 1.0
+#: Rows that the previous iterate brings to at least this fraction of their bound start the
+#: active set of the next LP.
+ACTIVE_FRACTION = 0.5
+#: A row left out of the active set counts as broken above this (scaled rows: bound 1; the
+#: primal feasibility tolerance of HiGHS).
+ACTIVE_ATOL = 1e-7
 #: Constraint points on each side of a C1 break, spread evenly over its window.
 WINDOW_POINTS = 3
 #: Safety factor on the half-width of a C1 break's window (three sample periods of travel).
@@ -277,9 +283,17 @@ def _break_rows(prog: Programme, limits: VariableLimits, xref: float, su: NDArra
 
 
 def solve_programme(
-    prog: Programme, u: NDArray[np.float64], limits: VariableLimits
+    prog: Programme, u: NDArray[np.float64], limits: VariableLimits,
+    start: NDArray[np.float64] | None = None,
 ) -> ProgrammeSolution:
-    """Solve one LP with speed cap ``u`` (m^2/s^2, shape (p,)) at the constraint points."""
+    """Solve one LP with speed cap ``u`` (m^2/s^2, shape (p,)) at the constraint points.
+
+    ``start`` (coefficients, m^2/s^2; e.g. the previous iterate) selects the rows to start
+    from: those it brings to at least ``ACTIVE_FRACTION`` of their bound. Rows the solution
+    of that smaller LP breaks (by more than ``ACTIVE_ATOL``, HiGHS's own feasibility
+    tolerance) are added and the LP is solved again, until none is left: the result is the
+    full LP's optimum, at a fraction of its rows.
+    """
     p, m = prog.path, prog.margin
     b0, b1, b2 = prog.basis
     # a margin tightened by the safety loop also lowers the speed bounds there (x = sd^2)
@@ -345,8 +359,23 @@ def solve_programme(
     np.add.at(cost, (prog.first[:, None] + np.arange(DEGREE + 1)[None, :]).ravel(),
               (b0 * w[:, None]).ravel())
     cost = -cost / float(np.sum(w))
-    res = linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=np.column_stack([lower, upper]),
-                  method="highs-ds", options=HIGHS_OPTIONS)
-    if res.status != 0 or res.x is None:
-        return ProgrammeSolution(None, int(res.status), str(res.message), int(a_ub.shape[0]))
-    return ProgrammeSolution(np.asarray(res.x) * xref, 0, str(res.message), int(a_ub.shape[0]))
+    a_rows = a_ub.tocsr()
+    bounds = np.column_stack([lower, upper])
+    # active set: the rows the previous solution came near (the LP with fewer rows is a
+    # relaxation; when its optimum holds every row it is the optimum of the full LP)
+    if start is None:
+        active = np.ones(a_rows.shape[0], dtype=bool)
+    else:
+        active = a_rows @ (np.asarray(start, dtype=float) / xref) >= ACTIVE_FRACTION
+    used = 0
+    while True:
+        res = linprog(cost, A_ub=a_rows[active], b_ub=b_ub[active], bounds=bounds,
+                      method="highs-ds", options=HIGHS_OPTIONS)
+        used = int(np.sum(active))
+        if res.status != 0 or res.x is None:  # a relaxation without solution: none at all
+            return ProgrammeSolution(None, int(res.status), str(res.message), used)
+        values_at = a_rows @ res.x
+        missing = ~active & (values_at > b_ub + ACTIVE_ATOL)
+        if not np.any(missing):
+            return ProgrammeSolution(np.asarray(res.x) * xref, 0, str(res.message), used)
+        active |= missing | (values_at >= ACTIVE_FRACTION * b_ub)

@@ -119,11 +119,13 @@ class _Optimiser:
         """The fastest spline over the trust schedule (None if the first LP is infeasible)."""
         best: SquaredFeedrateSpline | None = None
         u = u0
+        start: NDArray[np.float64] | None = None  # the first LP has every row
         for k in range(len(self.options.trust_growth) + 1):
-            sol = solve_programme(self.prog, u, self.limits)
+            sol = solve_programme(self.prog, u, self.limits, start)
             self.solves += 1
             if sol.coefficients is None:
                 break
+            start = sol.coefficients
             spline = SquaredFeedrateSpline(self.prog.knots, sol.coefficients)
             self.history.append(spline.duration)
             if best is None or spline.duration < best.duration:
@@ -224,7 +226,7 @@ def plan_stretch(
             # cap at the current speed: the repaired LP may only slow down, and sqrt(u) is then
             # the current sd, so the jerk rows are tight where nothing failed
             u = np.minimum(prog.hard**2, np.maximum(spline.x(prog.points), floor))
-            sol = solve_programme(prog, u, limits)
+            sol = solve_programme(prog, u, limits, spline.coefficients)
             solves += 1
             if sol.coefficients is None:
                 break  # the fix needs slower caps
