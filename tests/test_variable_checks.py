@@ -82,6 +82,40 @@ def test_path_function_validates_what_the_callable_returns():
         PathFunction(-1.0, bad)
 
 
+def test_path_evaluation_goes_in_path_order_and_returns_in_the_callers_order():
+    exact = sine_path(0.2, 0.05, 30.0, 1.0)
+    seen = []
+
+    def joints(s):
+        seen.append(s.copy())
+        return exact.joints(s)
+
+    path = PathFunction(0.2, joints)
+    s = np.array([0.15, 0.01, 0.1, 0.01, 0.2])
+    p = path.evaluate(s)
+    assert np.all(np.diff(seen[-1]) >= 0.0)  # an IK branch is followed in path order
+    np.testing.assert_array_equal(p.s, s)
+    np.testing.assert_array_equal(p.q_sss, exact.evaluate(s).q_sss)
+
+
+def test_section_is_the_stretch_with_its_own_arc_length():
+    exact = sine_path(0.2, 0.05, 30.0, 1.0)
+    path = PathFunction(0.2, exact.joints, breaks=[0.05, 0.12, 0.17])
+    part = path.section(0.05, 0.12, inset=1e-9)
+    assert part.length == pytest.approx(0.07, abs=1e-15)
+    assert part.breaks.size == 0  # its ends are breaks, none inside
+    s = np.linspace(0.0, 0.07, 9)
+    inner = np.clip(s + 0.05, 0.05 + 1e-9, 0.12 - 1e-9)
+    np.testing.assert_array_equal(part.evaluate(s).q_ss, exact.evaluate(inner).q_ss)
+    np.testing.assert_allclose(part.evaluate(s).s, s, rtol=0, atol=1e-16)  # 0.12 - 0.05
+    # breaks strictly inside move with the section; the path's own ends are not inset
+    np.testing.assert_allclose(path.section(0.0, 0.15).breaks, [0.05, 0.12])
+    np.testing.assert_array_equal(path.section(0.12, 0.2).evaluate([0.08]).q,
+                                  exact.evaluate([0.2]).q)
+    with pytest.raises(InvalidInputError, match="section"):
+        path.section(0.1, 0.05)
+
+
 def test_path_from_samples_reproduces_the_analytic_path():
     exact = sine_path(0.2, 0.05, 30.0, 1.0)
     grid = np.linspace(0, 0.2, 201)

@@ -179,3 +179,35 @@ def test_velocity_change_is_the_fastest_ramp_property(v0, v1, acc, jerk):
         return
     ramp = plan_scurve(float(dist) * (1 + 1e-12), max(v0, v1, 1e-9), acc, jerk, v0, v1)
     assert float(time) == pytest.approx(ramp.duration, rel=1e-9, abs=1e-12)
+
+
+def test_active_set_solve_is_the_full_lp_optimum():
+    # identity between algorithms: the LP with every row and the active-set LP started from
+    # (a perturbation of) the solution reach the same optimum, and hold every row
+    from nurbsplan.variable import VariableLimits, VariableOptions
+    from nurbsplan.variable.breaks import path_breaks
+    from nurbsplan.variable.programme import build_programme, solve_programme
+    from nurbsplan.variable.stretch import speed_bounds
+    from variable_cases import sine_path
+
+    path = sine_path(0.15, 0.05, 30.0, 1.0)
+    limits = VariableLimits([2.0, 2.0], [4.0, 4.0], [40.0, 40.0], 0.3, 1.0, 20.0)
+    opts = VariableOptions()
+    hard_fn, cruise_fn = speed_bounds(limits, opts)
+    bp = knot_breakpoints(np.linspace(0, 0.15, 301), np.full(301, 0.1), 0.01, 0.14, 5e-3,
+                          1e-4, 5e-3)
+    prog = build_programme(path, bp, 2, np.empty(0), hard_fn, cruise_fn, opts.margin,
+                           0.01, 0.01, 1e-6, path_breaks(path, limits, 1e-3), limits, 1e-3)
+    u = np.minimum(prog.cruise, prog.hard) ** 2
+    full = solve_programme(prog, u, limits)
+    assert full.coefficients is not None
+    for start in (full.coefficients, 0.5 * full.coefficients, np.full_like(full.coefficients,
+                                                                            1e-4)):
+        part = solve_programme(prog, u, limits, start)
+        assert part.coefficients is not None
+        assert part.rows < full.rows
+        xs = [prog.x(c) for c in (full.coefficients, part.coefficients)]
+        # same objective (trapezoid of x over the points) to the LP's tolerance
+        obj = [float(np.trapezoid(x, prog.points)) for x in xs]
+        assert obj[1] == pytest.approx(obj[0], rel=1e-9)
+        assert np.max(xs[1] / u) <= 1.0 + 1e-7

@@ -7,6 +7,7 @@ constant-feedrate S-curve. Method and references: docs/variable-feedrate.md.
 
 from __future__ import annotations
 
+from nurbsplan.variable.breaks import PathBreaks, path_breaks
 from nurbsplan.variable.law import SquaredFeedrateSpline, VariableFeedrateLaw
 from nurbsplan.variable.limit_curve import VelocityLimitCurve, velocity_limit_curve
 from nurbsplan.variable.limits import VariableLimits, VariableOptions
@@ -15,6 +16,7 @@ from nurbsplan.variable.planner import VariablePlan, plan_variable
 from nurbsplan.variable.verify import SampleCheck, WorstRatio, check_law
 
 __all__ = [
+    "PathBreaks",
     "PathDerivatives",
     "PathFunction",
     "SampleCheck",
@@ -26,6 +28,7 @@ __all__ = [
     "VelocityLimitCurve",
     "WorstRatio",
     "check_law",
+    "path_breaks",
     "path_from_samples",
     "plan_variable",
     "velocity_limit_curve",

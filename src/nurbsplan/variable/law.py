@@ -6,7 +6,10 @@ The law is a chain of pieces, each a feedrate law of its own (``duration``, ``ev
 2. the squared-feedrate spline ``x(s) = sd^2`` on ``[s_a, s_b]`` with ``x(s_a) = v_a^2``,
    ``x(s_b) = v_b^2`` and ``x'(s_a) = x'(s_b) = 0`` (so the acceleration is continuous at both
    joins),
-3. an S-curve from ``v_b`` to rest.
+3. an S-curve from ``v_b`` to rest;
+
+and, where the path has corners (stops, :mod:`nurbsplan.variable.breaks`), one such chain per
+stretch between them, joined by :class:`Rest` dwells.
 
 Time along the spline piece is ``t(s) = integral ds / sqrt(x(s))`` (Gauss-Legendre on fine
 sub-intervals); ``s(t)`` is its Newton inverse. Then ``sd = sqrt(x)``, ``sdd = x' / 2`` and
