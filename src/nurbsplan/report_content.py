@@ -43,6 +43,8 @@ def comparison_rows(data: dict[str, Any]) -> list[list[Any]]:
     if lb is not None and lb.get("machining_time_s") is not None:
         rows.append(["jerk-free lower bound, toppra (s)", "-", lb["machining_time_s"],
                      "ignores jerk limits"])
+    elif lb is not None:
+        rows.append(["jerk-free lower bound, toppra (s)", "-", "not computed", lb["message"]])
     for name, sim in data.get("simulation", {}).items():
         rows.append([f"max contour error, {name} plan (um)", paper["max_contour_error_um"],
                      sim["max_contour_error_um"],
