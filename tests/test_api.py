@@ -1,0 +1,38 @@
+"""The Python API: the lazy top-level names and the runnable example in examples/."""
+
+from __future__ import annotations
+
+import runpy
+from pathlib import Path
+
+import pytest
+
+import nurbsplan
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "api.py"
+
+
+def test_top_level_names_are_the_api() -> None:
+    from nurbsplan import api
+
+    for name in ("paper_scenario", "plan_constant", "plan_variable_feedrate", "simulate_plan",
+                 "check", "load_scenario", "verify_law", "scenario_from_job"):
+        assert getattr(nurbsplan, name) is getattr(api, name)
+    with pytest.raises(AttributeError):
+        _ = nurbsplan.no_such_name  # type: ignore[attr-defined]
+
+
+def test_load_scenario_reads_the_annotated_job() -> None:
+    scenario = nurbsplan.load_scenario(EXAMPLE.parent / "job.toml")
+    assert scenario.arc.length == pytest.approx(0.578567614, rel=1e-9)
+    assert scenario.acceleration == pytest.approx(0.5)
+
+
+def test_the_example_runs_and_prints_the_reproduction_numbers(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    runpy.run_path(str(EXAMPLE), run_name="__main__")
+    out = capsys.readouterr().out
+    assert "path length        578.568 mm" in out
+    assert "constant F*" in out and "variable feedrate" in out
+    assert "variable plan check: pass" in out
