@@ -14,7 +14,7 @@ from nurbsplan.optimize.constant import (
     optimal_constant_feedrate,
 )
 from nurbsplan.optimize.feasibility import BindingConstraint, FeedrateEvaluation, FeedrateProblem
-from nurbsplan.optimize.joint_aware import optimal_feedrate_and_limits
+from nurbsplan.optimize.joint_aware import JOINT_AWARE_MESH_RTOL, optimal_feedrate_and_limits
 from nurbsplan.optimize.path_table import PathDerivatives, tabulate_path
 from nurbsplan.robot.model import kr16_2_limits
 
@@ -90,7 +90,11 @@ def test_extension_rescues_the_infeasible_case_with_closed_form_optimum() -> Non
     assert res.status is Status.OPTIMAL
     j_star = LIMITS.jerk[3] / c
     assert res.feedrate == pytest.approx(1.0, rel=0) and res.acceleration == pytest.approx(0.5)
-    assert res.jerk <= j_star and (j_star - res.jerk) / j_star < 1e-4  # log-box mesh step
+    # J_m to the mesh: the last failed poll stepped mesh[-2] of the log-J box width, below
+    # 2 JOINT_AWARE_MESH_RTOL (the mesh halves below the tolerance, then stops)
+    last = float(res.search.history.mesh[-2])
+    assert last < 2 * JOINT_AWARE_MESH_RTOL
+    assert 0.0 <= (j_star - res.jerk) / j_star <= np.expm1(last * np.log(20.0 / 0.1))
     assert res.ratio_at_optimum <= 1.0 and res.binding.quantity == "jerk"
 
 

@@ -14,12 +14,13 @@ Method:
    ``max ratio - 1 <= 0`` (one 1 kHz trajectory and limit check per constraint evaluation),
    extreme barrier, phase-one search from an infeasible start. Searching ``log F`` makes the
    relative mesh tolerance a relative feedrate tolerance.
-2. **Structure check and polish**: a geometric scan of the box (feasibility map; says whether
-   the feasible set looks like an interval) and a bisection between the largest feasible scan
-   point and the next one, to :data:`BISECTION_RTOL`. The reported optimum is the larger of the
-   two feasible answers; both are reported.
-3. **Verification**: the limit ratio at ``F*`` (<= 1) and at ``F* (1 + ABOVE_RTOL)`` (> 1 when
-   the optimum is a limit, not the box bound).
+2. **Structure check**: a geometric scan of the box (feasibility map; says whether the feasible
+   set looks like an interval) and a bisection between the largest feasible scan point and the
+   next one, to :data:`BISECTION_RTOL`.
+3. **Climb** (:func:`nurbsplan.optimize.feedrate_search.climb`) from the largest feasible F of
+   every trial so far, up to a verified edge: F* is feasible, and infeasible at
+   ``F* (1 + ABOVE_RTOL)`` and within :data:`BISECTION_RTOL` above (:class:`Optimality`
+   ``EDGE``, a local optimum), or F* is the box's upper bound (``BOUND``).
 
 The (F, A_m, J_m) extension is :mod:`nurbsplan.optimize.joint_aware`.
 
@@ -30,6 +31,7 @@ both reported; an infeasible problem never yields a feedrate.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -37,6 +39,18 @@ import numpy as np
 
 from nurbsplan.errors import InfeasibleError, InvalidInputError
 from nurbsplan.optimize.feasibility import BindingConstraint, FeedrateEvaluation, FeedrateProblem
+from nurbsplan.optimize.feedrate_search import (
+    ABOVE_RTOL,
+    BISECTION_RTOL,
+    COARSE_RTOL,
+    SCAN_POINTS,
+    Climb,
+    FeedrateScan,
+    TrialCache,
+    check_bounds,
+    climb,
+    scan,
+)
 from nurbsplan.optimize.pattern_search import (
     MESH_RTOL,
     PatternSearchOptions,
@@ -61,15 +75,6 @@ INITIAL_FEEDRATE = 0.05
 """Default start of the pattern search (m/s), as the paper's search "starts with an initial
 value for F"."""
 
-ABOVE_RTOL = 1e-3
-"""The "just above the optimum" check is at F* (1 + ABOVE_RTOL)."""
-
-BISECTION_RTOL = 1e-7
-"""The bisection stops when its bracket is narrower than this fraction of F."""
-
-SCAN_POINTS = 24
-"""Feedrates in the geometric scan of the box (the structure check)."""
-
 __all__ = [
     "ABOVE_RTOL",
     "BISECTION_RTOL",
@@ -81,6 +86,7 @@ __all__ = [
     "SCAN_POINTS",
     "ConstantFeedrateResult",
     "FeedrateScan",
+    "Optimality",
     "Status",
     "optimal_constant_feedrate",
 ]
@@ -93,30 +99,22 @@ class Status(StrEnum):
     INFEASIBLE = "infeasible"
 
 
-@dataclass(frozen=True)
-class FeedrateScan:
-    """Geometric scan of the feedrate box and the bisection on its last feasibility boundary.
+class Optimality(StrEnum):
+    """What is known about an optimum F* (docs/optimisation.md, *What the optimum is*).
 
-    Attributes
-    ----------
-    feedrates : ndarray, shape (k,)
-        Scanned F (m/s), increasing.
-    max_ratio : ndarray, shape (k,)
-        Largest limit ratio at each (feasible iff <= 1).
-    feasible_intervals : int
-        Runs of consecutive feasible scan points (1 for an interval-shaped feasible set; > 1
-        shows feasibility is not monotone in F).
-    bisection_feedrate : float
-        Largest feasible F found by bisection (m/s); NaN when no scan point is feasible.
-    bisection_evaluations : int
-        Trials spent by the bisection.
+    ``BOUND``: F* is the box's upper bound, feasible; since the machining time does not increase
+    with F, it is the optimum in the box. ``EDGE``: F* is feasible, F* (1 + ABOVE_RTOL), a point
+    within BISECTION_RTOL above F* and every other trial above F* are infeasible: a verified
+    local optimum (a feasible F between the trials above F* cannot be excluded, feasibility not
+    being monotone).
+    ``UNVERIFIED``: F* is feasible but the climb ran out of budget before verifying the edge.
+    ``NONE``: infeasible, no F*.
     """
 
-    feedrates: np.ndarray
-    max_ratio: np.ndarray
-    feasible_intervals: int
-    bisection_feedrate: float
-    bisection_evaluations: int
+    BOUND = "bound"
+    EDGE = "edge"
+    UNVERIFIED = "unverified"
+    NONE = "none"
 
 
 @dataclass(frozen=True)
@@ -128,7 +126,8 @@ class ConstantFeedrateResult:
     status : Status
         ``OPTIMAL`` or ``INFEASIBLE``.
     feedrate : float
-        F* (m/s); NaN when infeasible (never an infeasible F).
+        F* (m/s): the largest feasible F found by any method, climbed to a verified edge; NaN
+        when infeasible (never an infeasible F).
     duration : float
         Machining time at F* (s); NaN when infeasible.
     acceleration, jerk : float
@@ -136,7 +135,8 @@ class ConstantFeedrateResult:
     pattern_search_feedrate : float
         The pattern search's own answer (m/s; NaN if it found no feasible F).
     bisection_feedrate : float
-        The structure check's answer (m/s; NaN if the scan found no feasible F).
+        The scan's answer (bisection above its largest feasible point; m/s; NaN if the scan
+        found no feasible F).
     iterations, evaluations, constraint_evaluations : int
         Pattern-search polls, objective evaluations and trajectory checks.
     binding : BindingConstraint
@@ -156,6 +156,16 @@ class ConstantFeedrateResult:
         The raw pattern-search result (over log F).
     message : str
         One paragraph for people: the answer, or why there is none.
+    optimality : Optimality
+        What is known about F* (``EDGE``: a verified local optimum).
+    climb : Climb | None
+        The climb from the best feasible F to the verified edge; None when infeasible.
+    trials : int
+        Trials (1 kHz trajectory checks) spent by all methods together.
+    trials_above : int
+        Trials above F*, all infeasible.
+    least_ratio_above : float
+        The smallest largest ratio among them (> 1; NaN if none).
     """
 
     status: Status
@@ -176,6 +186,11 @@ class ConstantFeedrateResult:
     scan: FeedrateScan = field(repr=False)
     search: PatternSearchResult = field(repr=False)
     message: str = ""
+    optimality: Optimality = Optimality.NONE
+    climb: Climb | None = field(default=None, repr=False)
+    trials: int = 0
+    trials_above: int = 0
+    least_ratio_above: float = float("nan")
 
     @property
     def feasible(self) -> bool:
@@ -187,51 +202,6 @@ class ConstantFeedrateResult:
         if not self.feasible:
             raise InfeasibleError(self.message)
         return self.feedrate
-
-
-def _check_bounds(name: str, bounds: tuple[float, float]) -> tuple[float, float]:
-    lo, hi = float(bounds[0]), float(bounds[1])
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
-        raise InvalidInputError(f"{name} is ({lo!r}, {hi!r}); expected 0 < lower < upper, finite")
-    return lo, hi
-
-
-class _Trials:
-    """Memo of trials by (F, A, J), so the search, scan and checks never repeat one."""
-
-    def __init__(self, problem: FeedrateProblem) -> None:
-        self.problem = problem
-        self.cache: dict[tuple[float, float, float], FeedrateEvaluation] = {}
-
-    def __call__(self, f: float, a: float, j: float) -> FeedrateEvaluation:
-        key = (float(f), float(a), float(j))
-        if key not in self.cache:
-            self.cache[key] = self.problem.evaluate(*key)
-        return self.cache[key]
-
-    def least(self) -> FeedrateEvaluation:
-        return min(self.cache.values(), key=lambda e: e.binding.ratio)
-
-
-def _scan(trials: _Trials, lo: float, hi: float, a: float, j: float, rtol: float) -> FeedrateScan:
-    feedrates = np.geomspace(lo, hi, SCAN_POINTS)
-    ratios = np.array([trials(f, a, j).binding.ratio for f in feedrates])
-    ok = ratios <= 1.0
-    intervals = int(np.count_nonzero(ok[1:] & ~ok[:-1]) + (1 if ok[0] else 0))
-    if not ok.any():
-        return FeedrateScan(feedrates, ratios, 0, float("nan"), 0)
-    k = int(np.flatnonzero(ok)[-1])
-    if k == feedrates.size - 1:
-        return FeedrateScan(feedrates, ratios, intervals, float(hi), 0)
-    good, bad, n = float(feedrates[k]), float(feedrates[k + 1]), 0
-    while bad - good > rtol * good:
-        mid = float(np.sqrt(good * bad))
-        n += 1
-        if trials(mid, a, j).feasible:
-            good = mid
-        else:
-            bad = mid
-    return FeedrateScan(feedrates, ratios, intervals, good, n)
 
 
 def _infeasible_message(
@@ -250,6 +220,47 @@ def _infeasible_message(
     return text
 
 
+def _optimal_message(
+    best: FeedrateEvaluation,
+    above: FeedrateEvaluation,
+    result: dict[str, float],
+    scan_: FeedrateScan,
+    optimality: Optimality,
+    n_above: int,
+    least_above: float,
+) -> str:
+    text = (
+        f"F* = {best.feedrate * 1e3:.6g} mm/s, machining time {best.duration:.6g} s; binding: "
+        f"{best.binding.describe()}; at F* (1 + {ABOVE_RTOL:g}): {above.binding.describe()}."
+        f" Pattern search {result['search'] * 1e3:.6g} mm/s, scan and bisection "
+        f"{result['scan'] * 1e3:.6g} mm/s, climb from {result['start'] * 1e3:.6g} mm/s."
+    )
+    found = [v for v in (result["search"], result["scan"]) if np.isfinite(v)]
+    if len(found) == 2 and max(found) > min(found) * (1.0 + COARSE_RTOL):
+        text += (
+            " They differ because feasibility is not monotone in F near the edge (the sampled "
+            "ratios are a saw-tooth in F as the 1 kHz grid shifts); F* is the largest feasible F "
+            "found by any method, climbed to a verified edge."
+        )
+    if optimality is Optimality.BOUND:
+        text += " F* is the upper bound of the box: widen it to look further."
+    elif optimality is Optimality.EDGE:
+        text += (
+            f" Local optimum: F* (1 + {ABOVE_RTOL:g}), F* (1 + {BISECTION_RTOL:g}) and all "
+            f"{n_above} trials above F* fail (the least ratio among them {least_above:.9g})"
+        )
+        text += (
+            f"; feasibility is not monotone in F (the scan found {scan_.feasible_intervals} "
+            "separate feasible ranges), so a feasible F between the trials above F* is not "
+            "excluded."
+            if scan_.feasible_intervals > 1
+            else "; a feasible F between them is not excluded."
+        )
+    else:
+        text += " F* is feasible, but the climb ran out of budget before verifying the edge."
+    return text
+
+
 def optimal_constant_feedrate(
     problem: FeedrateProblem,
     acceleration: float = PAPER_ACCELERATION,
@@ -259,6 +270,11 @@ def optimal_constant_feedrate(
     options: PatternSearchOptions | None = None,
 ) -> ConstantFeedrateResult:
     """The time-optimal constant feedrate of the paper, by pattern search plus structure check.
+
+    F* is the largest feasible F found by the pattern search, the scan, its bisection and the
+    climb (:func:`nurbsplan.optimize.feedrate_search.climb`), verified: feasible, and either the
+    box's upper bound or infeasible at F* (1 + ABOVE_RTOL) and within BISECTION_RTOL above
+    (:class:`Optimality`).
 
     Parameters
     ----------
@@ -285,11 +301,11 @@ def optimal_constant_feedrate(
     InvalidInputError
         Non-positive or non-finite limits or bounds.
     """
-    lo, hi = _check_bounds("bounds", bounds)
+    lo, hi = check_bounds("bounds", bounds)
     for name, value in (("acceleration", acceleration), ("jerk", jerk)):
         if not (np.isfinite(value) and value > 0):
             raise InvalidInputError(f"{name} is {value!r}; expected a finite value > 0")
-    trials = _Trials(problem)
+    trials = TrialCache(problem)
     x0 = np.log(np.clip(float(initial), lo, hi))
     search = pattern_search(
         lambda x: problem.duration(float(np.exp(x[0])), acceleration, jerk),
@@ -301,65 +317,60 @@ def optimal_constant_feedrate(
     )
     f_ps = float(np.exp(search.x[0])) if search.feasible else float("nan")
     mesh = options.mesh_tolerance if options is not None else MESH_RTOL
-    scan = _scan(trials, lo, hi, acceleration, jerk, min(BISECTION_RTOL, mesh))
+    scan_ = scan(trials, lo, hi, acceleration, jerk, min(BISECTION_RTOL, mesh))
     bound = problem.rest_jerk_bound(jerk)
-    candidates = [f for f in (f_ps, scan.bisection_feedrate) if np.isfinite(f)]
-    if not candidates:
+    start = trials.best_feasible(acceleration, jerk)
+    partial = functools.partial(
+        ConstantFeedrateResult,
+        acceleration=acceleration,
+        jerk=jerk,
+        pattern_search_feedrate=f_ps,
+        bisection_feedrate=scan_.bisection_feedrate,
+        iterations=search.iterations,
+        evaluations=search.evaluations,
+        constraint_evaluations=search.constraint_evaluations,
+        rest_jerk_bound=bound,
+        scan=scan_,
+        search=search,
+    )
+    if start is None:
         least = trials.least()
-        return ConstantFeedrateResult(
+        return partial(
             status=Status.INFEASIBLE,
             feedrate=float("nan"),
             duration=float("nan"),
-            acceleration=acceleration,
-            jerk=jerk,
-            pattern_search_feedrate=f_ps,
-            bisection_feedrate=scan.bisection_feedrate,
-            iterations=search.iterations,
-            evaluations=search.evaluations,
-            constraint_evaluations=search.constraint_evaluations,
             binding=least.binding,
             ratio_at_optimum=least.binding.ratio,
             above=None,
             least_violating_feedrate=least.feedrate,
-            rest_jerk_bound=bound,
-            scan=scan,
-            search=search,
             message=_infeasible_message(least, bound, "constant feedrate", lo, hi),
+            trials=len(trials.cache),
         )
-    best = trials(max(candidates), acceleration, jerk)
+    up = climb(trials, start.feedrate, hi, acceleration, jerk)
+    best = trials(up.feedrate, acceleration, jerk)
     above = trials(best.feedrate * (1.0 + ABOVE_RTOL), acceleration, jerk)
-    least = trials.least()
-    note = ""
-    if scan.feasible_intervals > 1:
-        note = (
-            f" Feasibility is not monotone in F: the scan found {scan.feasible_intervals} "
-            "separate feasible ranges."
-        )
-    if best.feedrate >= hi:
-        note += " F* is the upper bound of the box: widen it to look further."
-    message = (
-        f"F* = {best.feedrate * 1e3:.6g} mm/s, machining time {best.duration:.6g} s; binding: "
-        f"{best.binding.describe()}; at F* (1 + {ABOVE_RTOL:g}): {above.binding.describe()}."
-        f" Pattern search {f_ps * 1e3:.6g} mm/s, bisection "
-        f"{scan.bisection_feedrate * 1e3:.6g} mm/s.{note}"
+    optimality = (
+        Optimality.BOUND if up.at_bound else Optimality.EDGE if up.verified
+        else Optimality.UNVERIFIED
+    )  # fmt: skip
+    higher = [e for e in trials.above(best.feedrate, acceleration, jerk) if e.feedrate <= hi]
+    least_above = min((e.binding.ratio for e in higher), default=float("nan"))
+    values = {"search": f_ps, "scan": scan_.bisection_feedrate, "start": start.feedrate}
+    message = _optimal_message(
+        best, above, values, scan_, optimality, len(higher), least_above
     )
-    return ConstantFeedrateResult(
+    return partial(
         status=Status.OPTIMAL,
         feedrate=best.feedrate,
         duration=best.duration,
-        acceleration=acceleration,
-        jerk=jerk,
-        pattern_search_feedrate=f_ps,
-        bisection_feedrate=scan.bisection_feedrate,
-        iterations=search.iterations,
-        evaluations=search.evaluations,
-        constraint_evaluations=search.constraint_evaluations,
         binding=best.binding,
         ratio_at_optimum=best.binding.ratio,
         above=above,
-        least_violating_feedrate=least.feedrate,
-        rest_jerk_bound=bound,
-        scan=scan,
-        search=search,
+        least_violating_feedrate=trials.least().feedrate,
         message=message,
+        optimality=optimality,
+        climb=up,
+        trials=len(trials.cache),
+        trials_above=len(higher),
+        least_ratio_above=least_above,
     )

@@ -22,7 +22,7 @@ joint i's jerk limit, no constant feedrate works with that ``J_m``: :func:`rest_
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -33,6 +33,7 @@ from nurbsplan.errors import InvalidInputError
 from nurbsplan.limits import QUANTITIES as LIMIT_QUANTITIES
 from nurbsplan.limits import check_limits
 from nurbsplan.nurbs import NurbsCurve
+from nurbsplan.optimize.cruise import CruiseBounds, cruise_bounds, cruise_samples
 from nurbsplan.optimize.path_table import JointPathTable, tabulate_path
 from nurbsplan.profile import SCurveProfile, plan_scurve
 from nurbsplan.robot.joint_path import (
@@ -63,6 +64,7 @@ __all__ = [
     "FeedrateProblem",
     "SampledPlan",
     "feedrate_problem",
+    "grid_size",
     "grid_times",
 ]
 
@@ -122,7 +124,11 @@ class FeedrateEvaluation:
         The largest ratio over all joints, quantities and samples.
     ratios : ndarray, shape (6, 4)
         Largest ratio per joint (rows A1..A6) and quantity (position, velocity, acceleration,
-        jerk).
+        jerk) over the checked samples. When cruise samples were skipped
+        (:mod:`nurbsplan.optimize.cruise`), an entry below ``binding.ratio - SKIP_MARGIN`` may
+        be smaller than over all samples; ``binding`` is always exact.
+    checked : int
+        Samples checked (``samples`` unless cruise samples were proven not to bind).
     """
 
     feedrate: float
@@ -132,6 +138,11 @@ class FeedrateEvaluation:
     samples: int
     binding: BindingConstraint
     ratios: Array
+    checked: int = -1
+
+    def __post_init__(self) -> None:
+        if self.checked < 0:
+            object.__setattr__(self, "checked", self.samples)
 
     @property
     def feasible(self) -> bool:
@@ -148,17 +159,26 @@ GRID_RTOL = 1e-9
 (docs/architecture.md, *Sample grid*)."""
 
 
+def grid_size(duration: float, period: float) -> int:
+    """Samples N = ceil(duration / T - GRID_RTOL) + 1 on the grid of a motion of ``duration``."""
+    return int(np.ceil(duration / period - GRID_RTOL)) + 1
+
+
 def grid_times(duration: float, period: float) -> Array:
     """The 1 kHz grid ``t_k = k T``, ``k = 0 .. ceil(duration / T) - 1 + 1`` (s), shape (N,)."""
-    n = int(np.ceil(duration / period - GRID_RTOL)) + 1
-    return np.arange(n, dtype=float) * float(period)
+    return np.arange(grid_size(duration, period), dtype=float) * float(period)
 
 
 @dataclass(frozen=True)
 class SampledPlan:
     """A trial's 1 kHz joint trajectory: ``t, s, a, j`` shape (N,) (s, m, m/s^2, m/s^3: the
     law's time, arc length, tangential acceleration and jerk) and ``q, qd, qdd, qddd`` shape
-    (N, 6) (rad/s^k)."""
+    (N, 6) (rad/s^k).
+
+    ``index`` (N,) is each row's sample number on the grid. A plan of selected samples has a
+    row of NaN (index -1) between non-consecutive runs, so that no finite difference spans a
+    gap: :func:`~nurbsplan.limits.check_limits` ignores the NaN values that follow it.
+    """
 
     profile: SCurveProfile
     t: Array
@@ -169,6 +189,7 @@ class SampledPlan:
     qd: Array
     qdd: Array
     qddd: Array
+    index: NDArray[np.intp]
 
 
 @dataclass(frozen=True)
@@ -183,11 +204,18 @@ class FeedrateProblem:
         Joint position range (rad) and velocity, acceleration, jerk limits (rad/s^k).
     period : float
         Sampling period T (s), default 1 ms (the paper).
+    bounds : CruiseBounds, optional
+        Cruise-phase bounds of the table (computed from it when not given).
     """
 
     table: JointPathTable
     limits: JointLimits
     period: float = 1e-3
+    bounds: CruiseBounds | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.bounds is None:
+            object.__setattr__(self, "bounds", cruise_bounds(self.table, self.limits))
 
     @property
     def length(self) -> float:
@@ -202,10 +230,23 @@ class FeedrateProblem:
         """Machining time (s) of the S-curve: the objective, closed form and cheap."""
         return self.profile(feedrate, acceleration, jerk).duration
 
-    def sample(self, feedrate: float, acceleration: float, jerk: float) -> SampledPlan:
-        """The 1 kHz joint trajectory of the S-curve at (F, A_m, J_m), by the chain rule."""
-        profile = self.profile(feedrate, acceleration, jerk)
-        t = grid_times(profile.duration, self.period)
+    def sample(
+        self,
+        feedrate: float,
+        acceleration: float,
+        jerk: float,
+        index: NDArray[np.intp] | None = None,
+    ) -> SampledPlan:
+        """The 1 kHz joint trajectory of the S-curve at (F, A_m, J_m), by the chain rule.
+
+        ``index`` (sorted sample numbers) selects samples; default: all of them.
+        """
+        return self._sample(self.profile(feedrate, acceleration, jerk), index)
+
+    def _sample(self, profile: SCurveProfile, index: NDArray[np.intp] | None) -> SampledPlan:
+        n = grid_size(profile.duration, self.period)
+        k = np.arange(n, dtype=np.intp) if index is None else np.asarray(index, dtype=np.intp)
+        t = k * float(self.period)
         state = profile.evaluate(t)
         s = np.clip(state.s, 0.0, self.length)
         q, q1, q2, q3 = self.table.evaluate(s)
@@ -213,7 +254,12 @@ class FeedrateProblem:
         qd = q1 * v
         qdd = q2 * v * v + q1 * a
         qddd = q3 * (v * v * v) + 3.0 * q2 * (v * a) + q1 * j
-        return SampledPlan(profile, t, s, state.a, state.j, q, qd, qdd, qddd)
+        rows = [t, s, state.a, state.j, q, qd, qdd, qddd]
+        gaps = np.flatnonzero(np.diff(k) > 1) + 1
+        if gaps.size:
+            rows = [np.insert(x, gaps, np.nan, axis=0) for x in rows]
+            k = np.insert(k, gaps, -1)
+        return SampledPlan(profile, *rows, index=k)
 
     def check(self, plan: SampledPlan) -> tuple[Array, BindingConstraint]:
         """Largest ratio per joint and quantity (shape (6, 4)) and the worst one overall.
@@ -239,7 +285,7 @@ class FeedrateProblem:
             joint=int(joint) + 1,
             quantity=QUANTITIES[int(quantity)],
             ratio=float(report.ratio[quantity, joint]),
-            sample=int(report.index[quantity, joint]),
+            sample=int(plan.index[report.index[quantity, joint]]),
             t=float(report.t[quantity, joint]),
             s=float(report.s[quantity, joint]),
         )
@@ -249,25 +295,43 @@ class FeedrateProblem:
             ("path_jerk", np.abs(plan.j) / prof.jerk),
         )
         for name, r in path:
-            i = int(np.argmax(r))
+            i = int(np.argmax(np.nan_to_num(r, nan=-np.inf)))
             if r[i] > 1.0 + PATH_LIMIT_RTOL and r[i] > worst.ratio:
                 worst = BindingConstraint(
-                    0, name, float(r[i]), i, float(plan.t[i]), float(plan.s[i])
+                    0, name, float(r[i]), int(plan.index[i]), float(plan.t[i]), float(plan.s[i])
                 )
         return ratios, worst
 
-    def evaluate(self, feedrate: float, acceleration: float, jerk: float) -> FeedrateEvaluation:
-        """One trial: sample the plan at (F, A_m, J_m) and check every limit."""
-        plan = self.sample(feedrate, acceleration, jerk)
+    def evaluate(
+        self, feedrate: float, acceleration: float, jerk: float, exhaustive: bool = False
+    ) -> FeedrateEvaluation:
+        """One trial: sample the plan at (F, A_m, J_m) and check every limit.
+
+        By default the cruise samples that provably cannot bind are skipped
+        (:mod:`nurbsplan.optimize.cruise`: two passes, the ramps and the intervals with the
+        largest bounds first, then every sample whose bound is not below the largest ratio
+        found); ``binding`` is the same as with ``exhaustive=True``, which checks every sample.
+        """
+        profile = self.profile(feedrate, acceleration, jerk)
+        n = grid_size(profile.duration, self.period)
+        index = None
+        if not exhaustive and self.bounds is not None:
+            ratio = self.bounds.interval_ratio(float(profile.v[3]))
+            first = cruise_samples(self.bounds, profile, self.period, n, ratio=ratio)
+            if first is not None:
+                threshold = self.check(self._sample(profile, first))[1].ratio
+                index = cruise_samples(self.bounds, profile, self.period, n, threshold, ratio)
+        plan = self._sample(profile, index)
         ratios, worst = self.check(plan)
         return FeedrateEvaluation(
             feedrate=feedrate,
             acceleration=acceleration,
             jerk=jerk,
-            duration=plan.profile.duration,
-            samples=plan.t.size,
+            duration=profile.duration,
+            samples=n,
             binding=worst,
             ratios=ratios,
+            checked=int(np.count_nonzero(plan.index >= 0)),
         )
 
     def rest_jerk_bound(self, jerk: float) -> BindingConstraint:
