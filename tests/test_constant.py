@@ -10,6 +10,7 @@ from nurbsplan import InfeasibleError
 from nurbsplan.optimize.constant import (
     ABOVE_RTOL,
     ConstantFeedrateResult,
+    Optimality,
     Status,
     optimal_constant_feedrate,
 )
@@ -121,3 +122,33 @@ def test_non_monotone_feasibility_is_found_and_reported() -> None:
     assert res.scan.feasible_intervals == 2 and "not monotone" in res.message
     assert 0.0 <= 0.2 - res.feedrate <= 1e-7 * 0.2  # the higher island's edge, by bisection
     assert res.ratio_at_optimum <= 1.0
+
+
+def test_extension_started_at_the_f_only_optimum_is_never_slower() -> None:
+    # circle law again: A1 velocity binds at F* = r V1 whatever A_m and J_m; started at the
+    # F-only optimum, the (F, A_m, J_m) search is feasible from its first poll and can only
+    # gain (here by raising A_m, J_m, which shortens the ramps)
+    r = 0.5
+    slopes = np.array([1 / r, 0, 0, 0, 0, -1 / r])
+    problem = _linear_path(slopes, np.array([-3.0, -0.5, 0.3, 0.0, 1.0, 3.0]), 3.0)
+    only = optimal_constant_feedrate(problem, 1.0, 5.0, bounds=(0.1, 3.0), initial=0.3)
+    res = optimal_feedrate_and_limits(problem, (0.1, 3.0), (0.1, 1.0), (0.5, 5.0), initial=only)
+    assert res.status is Status.OPTIMAL and res.search.history.violation[0] == 0.0
+    assert res.duration <= only.duration
+    assert res.acceleration == pytest.approx(1.0) and res.jerk == pytest.approx(5.0)  # box caps
+    f_star = r * LIMITS.velocity[0]
+    assert res.feedrate <= f_star and (f_star - res.feedrate) / f_star <= 1e-7  # the climb's
+    assert res.optimality is Optimality.EDGE
+    assert res.above is not None and res.above.binding.ratio > 1.0 >= res.ratio_at_optimum
+
+
+def test_extension_ignores_an_infeasible_f_only_start() -> None:
+    problem = _linear_path(np.array([0, 0, 0, 2.0, 0, 0]), np.zeros(6), 0.6)
+    bad = optimal_constant_feedrate(problem)
+    assert not bad.feasible
+    boxes = ((0.01, 1.0), (0.05, 0.5), (0.1, 20.0))
+    default = optimal_feedrate_and_limits(problem, *boxes)
+    res = optimal_feedrate_and_limits(problem, *boxes, initial=bad)
+    assert res.feasible and (res.feedrate, res.acceleration, res.jerk) == (
+        default.feedrate, default.acceleration, default.jerk
+    )  # fmt: skip

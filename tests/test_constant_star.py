@@ -1,17 +1,24 @@
 """The paper's star on the KR 16-2 at the default placement: limits hold at F*, fail just above,
-checked on the robot module's direct joint path (not the table); an infeasible placement."""
+checked on the robot module's direct joint path (not the table); an infeasible placement; a small
+cubic job whose sampled jerk is a saw-tooth in F (regression)."""
 
 from __future__ import annotations
+
+import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from nurbsplan.examples import star
 from nurbsplan.limits import check_limits
-from nurbsplan.optimize import Status, feedrate_problem, optimal_constant_feedrate
+from nurbsplan.jobs import parse_job
+from nurbsplan.optimize import Optimality, Status, feedrate_problem, optimal_constant_feedrate
+from nurbsplan.optimize.feedrate_search import ABOVE_RTOL
 from nurbsplan.robot.joint_path import JointTrajectory, joint_path
 from nurbsplan.robot.model import kr16_2
 from nurbsplan.robot.placement import Placement, paper_placement
+from nurbsplan.scenario import scenario_from_job
 
 
 @pytest.fixture(scope="module")
@@ -21,10 +28,10 @@ def star_result():  # noqa: ANN201
     return curve, robot, placement, problem, optimal_constant_feedrate(problem)
 
 
-def _direct_ratio(curve, robot, placement, problem, feedrate: float) -> float:  # noqa: ANN001
+def _direct_ratio(curve, robot, placement, problem, feedrate: float, ik=None) -> float:  # noqa: ANN001, E501
     """Max limit ratio with q, q', q'', q''' from joint_path at every sample (no table)."""
     plan = problem.sample(feedrate, 0.5, 20.0)
-    path = joint_path(curve, robot, placement, plan.s)
+    path = joint_path(curve, robot, placement, plan.s, options=ik)
     state = plan.profile.evaluate(plan.t)
     v, a, j = state.v[:, None], state.a[:, None], state.j[:, None]
     traj = JointTrajectory(
@@ -46,6 +53,45 @@ def test_star_limits_hold_at_optimum_and_fail_just_above(star_result) -> None:  
     assert at == pytest.approx(res.ratio_at_optimum, rel=1e-5)
     assert at <= 1.0 + 1e-5 and above > 1.0
     assert abs(res.pattern_search_feedrate - res.bisection_feedrate) / res.feedrate < 1e-4
+    assert res.optimality is Optimality.EDGE
+    assert res.feedrate >= max(res.pattern_search_feedrate, res.bisection_feedrate)
+    assert res.feedrate == pytest.approx(0.0893166, abs=5e-8)  # docs/optimisation.md, 89.3166
+
+
+def test_star_trials_skip_cruise_samples_yet_bind_exactly(star_result) -> None:  # noqa: ANN001
+    problem = star_result[3]
+    for f in (0.01, 0.05, 0.0893166, 0.0893166 * 1.001, 0.3):
+        fast, full = problem.evaluate(f, 0.5, 20.0), problem.evaluate(f, 0.5, 20.0, True)
+        assert fast.binding == full.binding
+    assert problem.evaluate(0.01, 0.5, 20.0).checked < 1000  # of 57 903 samples
+
+
+CUBIC_JOB = """
+[path]
+degree = 3
+knots = [0, 0, 0, 0, 1, 1, 1, 1]
+control_points_mm = [[0, 0], [40, 30], [80, -30], [120, 0]]
+"""
+
+
+def test_cubic_job_optimum_is_the_largest_feasible_found_and_fails_just_above() -> None:
+    # regression (issue 5, the lead's job): pattern search 32.7205 and bisection 32.0812 mm/s
+    # disagreed and F* (1 + 1e-3) was still feasible; the sampled A3 jerk is a saw-tooth in F
+    scenario = scenario_from_job(parse_job(tomllib.loads(CUBIC_JOB), "cubic", Path(".")))
+    problem = feedrate_problem(
+        scenario.curve, scenario.robot, scenario.placement, scenario.period, arc=scenario.arc,
+        options=scenario.ik,
+    )  # fmt: skip
+    res = optimal_constant_feedrate(problem, scenario.acceleration, scenario.jerk, (1e-3, 0.5))
+    assert res.status is Status.OPTIMAL and res.optimality is Optimality.EDGE
+    assert res.feedrate >= max(res.pattern_search_feedrate, res.bisection_feedrate)
+    assert res.feedrate > 0.0327205  # above the old answer, which was not an edge
+    assert res.ratio_at_optimum <= 1.0 and res.above is not None and res.above.binding.ratio > 1.0
+    assert res.trials_above > 0 and res.least_ratio_above > 1.0
+    # and on the direct joint path (no table), within the table's 1e-6
+    args = (scenario.curve, scenario.robot, scenario.placement, problem)
+    assert _direct_ratio(*args, res.feedrate, scenario.ik) <= 1.0 + 1e-6
+    assert _direct_ratio(*args, res.feedrate * (1 + ABOVE_RTOL), scenario.ik) > 1.0
 
 
 def test_star_feasibility_is_not_monotone(star_result) -> None:  # noqa: ANN001

@@ -205,7 +205,10 @@ def plan_constant(
     if jerk_bounds is None:
         jerk_bounds = (0.1 * scenario.jerk, scenario.jerk)
     if joint_aware:
-        aware = optimal_feedrate_and_limits(problem, bounds, acceleration_bounds, jerk_bounds)
+        # started at the F-only optimum: feasible from the first poll, never slower than it
+        aware = optimal_feedrate_and_limits(
+            problem, bounds, acceleration_bounds, jerk_bounds, initial=result
+        )
         if aware.feasible:
             law = plan_scurve(scenario.arc.length, aware.feedrate, aware.acceleration,
                               aware.jerk)
