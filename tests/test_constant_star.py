@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from nurbsplan.examples import star
-from nurbsplan.limits import check_limits
 from nurbsplan.jobs import parse_job
+from nurbsplan.limits import check_limits
 from nurbsplan.optimize import Optimality, Status, feedrate_problem, optimal_constant_feedrate
 from nurbsplan.optimize.feedrate_search import ABOVE_RTOL
 from nurbsplan.robot.joint_path import JointTrajectory, joint_path

@@ -14,7 +14,6 @@ from nurbsplan.optimize.cruise import (
     SKIP_MARGIN,
     _ranges_to_index,
     bernstein_coefficients,
-    cruise_bounds,
 )
 from nurbsplan.optimize.feasibility import FeedrateProblem
 from nurbsplan.optimize.path_table import PathDerivatives, tabulate_path

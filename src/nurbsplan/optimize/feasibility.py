@@ -36,12 +36,12 @@ from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.optimize.cruise import CruiseBounds, cruise_bounds, cruise_samples
 from nurbsplan.optimize.path_table import JointPathTable, tabulate_path
 from nurbsplan.profile import SCurveProfile, plan_scurve
+from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.joint_path import (
     JointTrajectory,
     curve_derivatives_s,
     joint_path_from_points,
 )
-from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.model import JointLimits, RobotModel
 
 if TYPE_CHECKING:
@@ -246,7 +246,7 @@ class FeedrateProblem:
     def _sample(self, profile: SCurveProfile, index: NDArray[np.intp] | None) -> SampledPlan:
         n = grid_size(profile.duration, self.period)
         k = np.arange(n, dtype=np.intp) if index is None else np.asarray(index, dtype=np.intp)
-        t = k * float(self.period)
+        t = np.asarray(k * float(self.period), dtype=np.float64)
         state = profile.evaluate(t)
         s = np.clip(state.s, 0.0, self.length)
         q, q1, q2, q3 = self.table.evaluate(s)
@@ -254,12 +254,24 @@ class FeedrateProblem:
         qd = q1 * v
         qdd = q2 * v * v + q1 * a
         qddd = q3 * (v * v * v) + 3.0 * q2 * (v * a) + q1 * j
-        rows = [t, s, state.a, state.j, q, qd, qdd, qddd]
         gaps = np.flatnonzero(np.diff(k) > 1) + 1
-        if gaps.size:
-            rows = [np.insert(x, gaps, np.nan, axis=0) for x in rows]
-            k = np.insert(k, gaps, -1)
-        return SampledPlan(profile, *rows, index=k)
+        if gaps.size == 0:
+            return SampledPlan(profile, t, s, state.a, state.j, q, qd, qdd, qddd, k)
+        # row i goes to i + (gaps before it); the rows left over are the NaN separators
+        rows = np.arange(k.size) + np.searchsorted(gaps, np.arange(k.size), side="right")
+        size = k.size + gaps.size
+
+        def spread(x: Array) -> Array:
+            out = np.full((size,) + x.shape[1:], np.nan)
+            out[rows] = x
+            return out
+
+        index = np.full(size, -1, dtype=np.intp)
+        index[rows] = k
+        return SampledPlan(
+            profile, spread(t), spread(s), spread(state.a), spread(state.j), spread(q),
+            spread(qd), spread(qdd), spread(qddd), index,
+        )  # fmt: skip
 
     def check(self, plan: SampledPlan) -> tuple[Array, BindingConstraint]:
         """Largest ratio per joint and quantity (shape (6, 4)) and the worst one overall.
