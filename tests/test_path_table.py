@@ -82,3 +82,33 @@ def test_bad_arguments(kwargs: dict[str, float], word: str) -> None:
     args = {"length": 1.0, **kwargs}
     with pytest.raises(InvalidInputError, match=word):
         tabulate_path(_sines, **args)  # type: ignore[arg-type]
+
+
+def test_pieces_meet_in_q_q1_q2_at_a_break_whatever_the_one_sided_source_says() -> None:
+    # q = sin(k s) + c max(s - b, 0)^3 / 6 is C^2 with a jump c in q''' at b; the source's
+    # one-sided values at b also differ by 1e-11 in q and q1 (as the NURBS source's u nudge)
+    b, c = 0.37, 40.0
+
+    def source(s: np.ndarray, side: np.ndarray) -> PathDerivatives:
+        q, q1, q2, q3 = _sines(s)
+        x = np.maximum(np.asarray(s) - b, 0.0)[:, None]
+        right = (np.asarray(s) > b) | ((np.asarray(s) == b) & (np.asarray(side) > 0))
+        nudge = 1e-11 * np.asarray(side, dtype=float)[:, None] * (np.asarray(s) == b)[:, None]
+        return (q + c * x**3 / 6 + nudge, q1 + c * x**2 / 2 + nudge, q2 + c * x,
+                q3 + c * right[:, None])  # fmt: skip
+
+    table = tabulate_path(source, 1.0, breaks=np.array([b]), nodes=65, rtol=1e-8)
+    k = int(np.flatnonzero(table.left == b)[0])  # first interval of the second piece
+    c7, c5 = table.coefficients
+    h0, h1 = table.width[k - 1], table.width[k]
+    # q, q1, q2 of both pieces at b, to round-off of the coefficients
+    assert_allclose(c7[:, k - 1].sum(axis=0), c7[0, k], rtol=0, atol=1e-15)
+    assert_allclose(c5[:, k - 1].sum(axis=0), c5[0, k], rtol=0, atol=1e-13)
+    d1 = (np.arange(6)[:, None] * c5[:, k - 1]).sum(axis=0) / h0
+    assert_allclose(d1, c5[1, k] / h1, rtol=0, atol=1e-9 * np.max(np.abs(d1)))
+    # so a third difference across b sees q''' (up to its jump), not a spike of 1e-11 / d^3
+    d = 1e-3
+    s = b + d * (np.arange(-6, 7) + 0.5)
+    q = table.evaluate(s)[0]
+    third = np.diff(q, n=3, axis=0) / d**3
+    assert np.max(np.abs(third)) <= np.max(K**3) + c + 1e-5  # 1e-5: q's round-off / d^3

@@ -153,6 +153,29 @@ def _build(
     )
 
 
+def _continuous_at_breaks(values: PathDerivatives, last: NDArray[np.intp]) -> PathDerivatives:
+    """Give both pieces at each break the same q, q1, q2 (their mean); q3 stays one-sided.
+
+    ``values`` are at ``s_all`` (left, right end of every interval); ``last`` are the indices of
+    the last interval of every piece but the final one, so the two sides of break b are at
+    ``2 last[b] + 1`` and ``2 last[b] + 2``. A source's one-sided values differ there by its
+    own round-off or one-sided evaluation (the NURBS source nudges u by 1e-11 of the domain:
+    about 1e-11 rad in q), and a jump in q of e shows in a sampled third difference as 3 e / T^3:
+    2e-3 of a 1500 deg/s^3 limit at T = 1 ms. With equal node data the table is C^2 at breaks,
+    as the path is.
+    """
+    if last.size == 0:
+        return values
+    a, b = 2 * last + 1, 2 * last + 2
+    out = []
+    for k, v in enumerate(values):
+        v = np.array(v, dtype=float, copy=True)
+        if k < 3:
+            v[a] = v[b] = 0.5 * (v[a] + v[b])
+        out.append(v)
+    return out[0], out[1], out[2], out[3]
+
+
 PathSource = Callable[[Array, Array], PathDerivatives]
 """``source(s, side) -> (q, q1, q2, q3)``: the exact path at arc lengths ``s`` (n,), sorted;
 ``side`` (n,) is -1 for the limit from the left at a break, +1 from the right, 0 inside."""
@@ -176,7 +199,8 @@ def tabulate_path(
         Path length (m), > 0.
     breaks : array_like, shape (k,), optional
         Arc lengths in (0, length) where ``q3`` may jump (the s of a cubic NURBS's knots: the
-        path is only C^2 there). Each piece between breaks gets its own nodes.
+        path is only C^2 there). Each piece between breaks gets its own nodes; both pieces get
+        the mean of the two one-sided q, q1, q2, so the table is C^2 there.
     nodes : int
         First total node count, >= 2 (at least one interval per piece); the interval count
         doubles until the check passes.
@@ -225,7 +249,7 @@ def tabulate_path(
         side = np.zeros(s_all.size)
         side[0::2] = 1.0
         side[1::2] = -1.0
-        values = source(s_all, side)
+        values = _continuous_at_breaks(source(s_all, side), np.cumsum(per_piece)[:-1] - 1)
         left_values = tuple(v[0::2] for v in values)
         right_values = tuple(v[1::2] for v in values)
         coefficients = _build(left_values, right_values, h)  # type: ignore[arg-type]
