@@ -9,7 +9,8 @@ samples for the star at 1 mm/s). Most of them lie in the S-curve's cruise (phase
 and, the samples being equally spaced in s by ``d = F T``, the m-th backward difference
 quotient of the sampled q is ``F^m`` times the m-th s-derivative of q averaged with a
 non-negative kernel of unit mass over its stencil ``[s_k - m d, s_k]``
-(:func:`nurbsplan.robot.joint_path.finite_difference_derivatives`, Notes). So on a table
+(:func:`nurbsplan.robot.joint_path.finite_difference_derivatives`, Notes; this needs q in C^2,
+which the table is: its pieces share q, q', q'' at every node and break). So on a table
 interval where ``|q^(m)| <= M_m``, every ratio of a cruise sample whose stencil stays in that
 interval is at most ``max_m M_m F^m / limit_m`` (and ``|q - mid| / half`` for the position).
 
@@ -45,7 +46,8 @@ SKIP_MARGIN = 1e-6
 """A cruise sample is skipped only if its bound is this much (in ratio units) below the largest
 checked ratio. It absorbs the round-off of the sampled quantities that the bound ignores: the
 third difference of q ~ 1 rad carries ~1e-15 rad, i.e. ~1e-6 rad/s^3 at T = 1 ms, 4e-8 of the
-smallest jerk limit; the cruise's residual tangential acceleration is ~1e-16 m/s^2."""
+smallest jerk limit, and so does the pieces' mismatch at a node (1 ulp of q, measured on the
+star: 5e-8); the cruise's residual tangential acceleration is ~1e-16 m/s^2."""
 
 STENCIL = 3
 """Samples reached back by the longest finite-difference stencil (the jerk's)."""
