@@ -238,16 +238,17 @@ def _optimal_message(
     found = [v for v in (result["search"], result["scan"]) if np.isfinite(v)]
     if len(found) == 2 and max(found) > min(found) * (1.0 + COARSE_RTOL):
         text += (
-            " They differ because feasibility is not monotone in F near the edge (the sampled "
-            "ratios are a saw-tooth in F as the 1 kHz grid shifts); F* is the largest feasible F "
-            "found by any method, climbed to a verified edge."
+            " They differ: feasibility is not monotone in F (separate ranges, and near an edge "
+            "a saw-tooth, as the 1 kHz grid shifts with F), so each can stop at a different "
+            "edge; F* is the largest feasible F found by any method, climbed to a verified edge."
         )
     if optimality is Optimality.BOUND:
         text += " F* is the upper bound of the box: widen it to look further."
     elif optimality is Optimality.EDGE:
         text += (
-            f" Local optimum: F* (1 + {ABOVE_RTOL:g}), F* (1 + {BISECTION_RTOL:g}) and all "
-            f"{n_above} trials above F* fail (the least ratio among them {least_above:.9g})"
+            f" Local optimum: F* (1 + {ABOVE_RTOL:g}), a point within {BISECTION_RTOL:g} F* above "
+            f"F* and all {n_above} trials above F* fail (the least ratio among them "
+            f"{least_above:.9g})"
         )
         text += (
             f"; feasibility is not monotone in F (the scan found {scan_.feasible_intervals} "

@@ -105,7 +105,10 @@ class BindingConstraint:
             if self.sample >= 0
             else (f"s = {self.s * 1e3:.3f} mm")
         )
-        return f"{who} at {self.ratio:.6g} x its limit ({where})"
+        ratio = f"{self.ratio:.6g}"
+        if ratio == "1" and self.ratio != 1.0:  # say which side of the limit it is on
+            ratio = f"{self.ratio:.10g}"
+        return f"{who} at {ratio} x its limit ({where})"
 
 
 @dataclass(frozen=True)
