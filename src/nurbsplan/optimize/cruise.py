@@ -21,9 +21,9 @@ piece whose samples the finite differences see, the degree-5 piece the analytic 
 
 :func:`cruise_samples` then chooses the samples to check: both ramps (with their stencils'
 lead-in), and every cruise sample within four samples of an interval whose bound exceeds a
-threshold. With the threshold at the largest ratio already found among checked samples minus
-:data:`SKIP_MARGIN`, every skipped sample is below the checked maximum, so the trial's largest
-ratio, its joint, quantity and sample are exactly those of checking every sample
+threshold. With the threshold at a ratio of some sample (a first pass: the analytic ratios of a
+few samples) minus :data:`SKIP_MARGIN`, every skipped sample is below the checked maximum, so the
+trial's largest ratio, its joint, quantity and sample are exactly those of checking every sample
 (``tests/test_cruise.py`` compares the two on every trial).
 """
 
@@ -58,13 +58,24 @@ GUARD = 1
 TOP_INTERVALS = 8
 """Intervals with the largest bounds whose samples are checked first, to raise the threshold."""
 
+END_SAMPLES = 8
+"""Samples at each end of the motion checked first, to raise the threshold."""
+
 MIN_CRUISE = 1000
 """Nothing is skipped unless the cruise has this many samples and twice as many as the ramps:
-otherwise checking every sample once costs less than the two passes (measured on the star)."""
+otherwise checking every sample at once costs less (measured on the star)."""
+
+RUN_COST = 1000
+"""The cost of checking one more run, in samples (the fixed cost of one call of
+:func:`~nurbsplan.limits.check_limits`, about 0.5 ms, against about 0.5 us per sample; measured
+on the star): runs closer than this are merged, and a selection whose samples plus RUN_COST per
+run reach the trial's sample count is dropped for checking every sample."""
 
 __all__ = [
+    "END_SAMPLES",
     "GUARD",
     "MIN_CRUISE",
+    "RUN_COST",
     "SKIP_MARGIN",
     "STENCIL",
     "TOP_INTERVALS",
@@ -252,16 +263,17 @@ def cruise_samples(
         Largest ratio already found among checked samples. If given, the cruise samples within
         ``STENCIL + GUARD`` samples of an interval whose bound exceeds ``threshold -
         SKIP_MARGIN`` are returned with the ramps (the final selection: every other sample is
-        provably below ``threshold - SKIP_MARGIN``). If not, the samples of the
-        :data:`TOP_INTERVALS` intervals with the largest bounds are returned with the ramps (a
-        first pass, to find a threshold).
+        provably below ``threshold - SKIP_MARGIN``). If not, a first pass to find a threshold:
+        the :data:`END_SAMPLES` first and last samples and the cruise samples of the
+        :data:`TOP_INTERVALS` intervals with the largest bounds.
     ratio : ndarray, shape (m - 1,), optional
         ``bounds.interval_ratio`` at the cruise feedrate ``profile.v[3]``, if already computed.
 
     Returns
     -------
     ndarray of int, sorted, or None
-        None when the cruise is too short to skip anything (check every sample).
+        None when checking every sample is cheaper: a cruise too short, or (final selection)
+        too many samples and runs left.
     """
     cruise = _cruise(profile, period, samples)
     if cruise is None:
@@ -269,13 +281,29 @@ def cruise_samples(
     if ratio is None:
         ratio = bounds.interval_ratio(cruise.feedrate)
     if threshold is None:
-        top = np.argpartition(ratio, -TOP_INTERVALS)[-TOP_INTERVALS:]
-        hot = np.zeros(ratio.size, dtype=bool)
-        hot[top] = True
-    else:
-        hot = ratio > threshold - SKIP_MARGIN
+        # first pass: the samples at rest at both ends (where q' J_m, often the largest ratio,
+        # is) and the intervals with the largest bounds
+        top = np.sort(np.argpartition(ratio, -TOP_INTERVALS)[-TOP_INTERVALS:])
+        near = _near(cruise, bounds.left[top], bounds.right[top], cruise.stop - STENCIL)
+        ends = min(END_SAMPLES, cruise.first)
+        return np.concatenate(
+            [np.arange(ends), near, np.arange(samples - ends, samples)]
+        ).astype(np.intp)
+    hot = ratio > threshold - SKIP_MARGIN
     # ramp 2 starts STENCIL samples early: its first samples' stencils need them
     near = _near(cruise, bounds.left[hot], bounds.right[hot], cruise.stop - STENCIL)
-    return np.concatenate(
+    index = np.concatenate(
         [np.arange(cruise.first), near, np.arange(cruise.stop - STENCIL, samples)]
     ).astype(np.intp)
+    # runs closer than RUN_COST samples are merged (checking the gap costs less than a run);
+    # if the runs still cost more than every sample, check every sample
+    heads = np.flatnonzero(np.diff(index) > 1) + 1
+    starts = index[np.concatenate([[0], heads])]
+    ends = index[np.concatenate([heads - 1, [index.size - 1]])] + 1
+    keep = np.concatenate([[True], starts[1:] - ends[:-1] > RUN_COST])
+    index = _ranges_to_index(starts[keep], np.maximum.accumulate(ends)[
+        np.concatenate([np.flatnonzero(keep)[1:] - 1, [keep.size - 1]])
+    ], 0, samples)
+    if index.size + RUN_COST * int(np.count_nonzero(keep)) >= samples:
+        return None
+    return index

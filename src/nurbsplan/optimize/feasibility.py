@@ -12,7 +12,8 @@ lengths and combines it with the law's ``sd, sdd, sddd`` by the chain rule::
 
 The limit check is the library's one check, :func:`nurbsplan.limits.check_limits`, on that
 trajectory (analytic derivatives and the finite differences a 1 kHz controller sees), plus the
-profile's own tangential acceleration and jerk against ``A_m`` and ``J_m``.
+profile's own tangential acceleration and jerk against ``A_m`` and ``J_m``
+(:mod:`nurbsplan.optimize.trial`, which also checks a trial given as runs of selected samples).
 
 Feedrate-independent bound (why many placements admit no feedrate): every S-curve starts and
 ends at rest with jerk ``+-J_m`` (phase 1 and phase 7), where ``sd = sdd = 0``, so there
@@ -30,31 +31,30 @@ from numpy.typing import NDArray
 
 from nurbsplan.arclength import ArcLength, arc_length
 from nurbsplan.errors import InvalidInputError
-from nurbsplan.limits import QUANTITIES as LIMIT_QUANTITIES
-from nurbsplan.limits import check_limits
 from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.optimize.cruise import CruiseBounds, cruise_bounds, cruise_samples
 from nurbsplan.optimize.path_table import JointPathTable, tabulate_path
+from nurbsplan.optimize.trial import (
+    PATH_LIMIT_RTOL,
+    QUANTITIES,
+    BindingConstraint,
+    FeedrateEvaluation,
+    SampledPlan,
+    analytic_ratio,
+    check_runs,
+    grid_size,
+    grid_times,
+    runs,
+)
 from nurbsplan.profile import SCurveProfile, plan_scurve
 from nurbsplan.robot.branch import IkOptions
-from nurbsplan.robot.joint_path import (
-    JointTrajectory,
-    curve_derivatives_s,
-    joint_path_from_points,
-)
+from nurbsplan.robot.joint_path import curve_derivatives_s, joint_path_from_points
 from nurbsplan.robot.model import JointLimits, RobotModel
 
 if TYPE_CHECKING:
     from nurbsplan.robot.placement import Placement
 
 Array = NDArray[np.float64]
-
-QUANTITIES = LIMIT_QUANTITIES + ("path_acceleration", "path_jerk")
-"""Names of the checked quantities; ``path_*`` are the tangential ones against A_m, J_m."""
-
-PATH_LIMIT_RTOL = 1e-9
-"""Slack on the profile's own |a| <= A_m and |j| <= J_m: the closed-form S-curve hits its
-limits exactly, up to round-off of its phase integration."""
 
 __all__ = [
     "PATH_LIMIT_RTOL",
@@ -69,131 +69,9 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class BindingConstraint:
-    """The worst (largest) limit ratio of a trial and where it happens.
-
-    Attributes
-    ----------
-    joint : int
-        Joint number 1..6 (KUKA's A1..A6); 0 for the tangential ``path_*`` quantities.
-    quantity : str
-        One of :data:`QUANTITIES`.
-    ratio : float
-        |value| / limit (dimensionless); feasible iff <= 1 (position: distance past the range,
-        reported as 1 + excess / range width).
-    sample : int
-        Sample index on the 1 kHz grid (-1 for a bound that is not tied to a sample).
-    t : float
-        Time of the sample (s).
-    s : float
-        Arc length of the sample (m).
-    """
-
-    joint: int
-    quantity: str
-    ratio: float
-    sample: int
-    t: float
-    s: float
-
-    def describe(self) -> str:
-        """One line in the paper's units, e.g. ``"A4 jerk at 1.3 x its limit (t = ...)"``."""
-        who = f"A{self.joint} {self.quantity}" if self.joint else self.quantity.replace("_", " ")
-        where = (
-            f"t = {self.t:.4f} s, s = {self.s * 1e3:.3f} mm"
-            if self.sample >= 0
-            else (f"s = {self.s * 1e3:.3f} mm")
-        )
-        ratio = f"{self.ratio:.6g}"
-        if ratio == "1" and self.ratio != 1.0:  # say which side of the limit it is on
-            ratio = f"{self.ratio:.10g}"
-        return f"{who} at {ratio} x its limit ({where})"
-
-
-@dataclass(frozen=True)
-class FeedrateEvaluation:
-    """One trial plan: its limits, duration and worst ratio.
-
-    Attributes
-    ----------
-    feedrate, acceleration, jerk : float
-        F (m/s), A_m (m/s^2), J_m (m/s^3) of the S-curve.
-    duration : float
-        Machining time (s).
-    samples : int
-        Samples on the 1 kHz grid.
-    binding : BindingConstraint
-        The largest ratio over all joints, quantities and samples.
-    ratios : ndarray, shape (6, 4)
-        Largest ratio per joint (rows A1..A6) and quantity (position, velocity, acceleration,
-        jerk) over the checked samples. When cruise samples were skipped
-        (:mod:`nurbsplan.optimize.cruise`), an entry below ``binding.ratio - SKIP_MARGIN`` may
-        be smaller than over all samples; ``binding`` is always exact.
-    checked : int
-        Samples checked (``samples`` unless cruise samples were proven not to bind).
-    """
-
-    feedrate: float
-    acceleration: float
-    jerk: float
-    duration: float
-    samples: int
-    binding: BindingConstraint
-    ratios: Array
-    checked: int = -1
-
-    def __post_init__(self) -> None:
-        if self.checked < 0:
-            object.__setattr__(self, "checked", self.samples)
-
-    @property
-    def feasible(self) -> bool:
-        """Every ratio <= 1."""
-        return self.binding.ratio <= 1.0
-
-
 KNOT_SIDE_RTOL = 1e-11
 """One-sided limits at a knot are taken this fraction of the parameter domain inside the span:
 the s-derivatives then move by about |q^(4)| 1e-11 |C_u| (picometres), far below TABLE_RTOL."""
-
-GRID_RTOL = 1e-9
-"""Round-off absorbed when counting grid samples: N = ceil(duration / T - GRID_RTOL) + 1
-(docs/architecture.md, *Sample grid*)."""
-
-
-def grid_size(duration: float, period: float) -> int:
-    """Samples N = ceil(duration / T - GRID_RTOL) + 1 on the grid of a motion of ``duration``."""
-    return int(np.ceil(duration / period - GRID_RTOL)) + 1
-
-
-def grid_times(duration: float, period: float) -> Array:
-    """The 1 kHz grid ``t_k = k T``, ``k = 0 .. ceil(duration / T) - 1 + 1`` (s), shape (N,)."""
-    return np.arange(grid_size(duration, period), dtype=float) * float(period)
-
-
-@dataclass(frozen=True)
-class SampledPlan:
-    """A trial's 1 kHz joint trajectory: ``t, s, a, j`` shape (N,) (s, m, m/s^2, m/s^3: the
-    law's time, arc length, tangential acceleration and jerk) and ``q, qd, qdd, qddd`` shape
-    (N, 6) (rad/s^k).
-
-    ``index`` (N,) is each row's sample number on the grid. A plan of selected samples has a
-    row of NaN (index -1) between non-consecutive runs, so that no finite difference spans a
-    gap: :func:`~nurbsplan.limits.check_limits` ignores the NaN values that follow it.
-    """
-
-    profile: SCurveProfile
-    t: Array
-    s: Array
-    a: Array
-    j: Array
-    q: Array
-    qd: Array
-    qdd: Array
-    qddd: Array
-    index: NDArray[np.intp]
-
 
 @dataclass(frozen=True)
 class FeedrateProblem:
@@ -257,65 +135,20 @@ class FeedrateProblem:
         qd = q1 * v
         qdd = q2 * v * v + q1 * a
         qddd = q3 * (v * v * v) + 3.0 * q2 * (v * a) + q1 * j
-        gaps = np.flatnonzero(np.diff(k) > 1) + 1
-        if gaps.size == 0:
-            return SampledPlan(profile, t, s, state.a, state.j, q, qd, qdd, qddd, k)
-        # row i goes to i + (gaps before it); the rows left over are the NaN separators
-        rows = np.arange(k.size) + np.searchsorted(gaps, np.arange(k.size), side="right")
-        size = k.size + gaps.size
-
-        def spread(x: Array) -> Array:
-            out = np.full((size,) + x.shape[1:], np.nan)
-            out[rows] = x
-            return out
-
-        index = np.full(size, -1, dtype=np.intp)
-        index[rows] = k
-        return SampledPlan(
-            profile, spread(t), spread(s), spread(state.a), spread(state.j), spread(q),
-            spread(qd), spread(qdd), spread(qddd), index,
-        )  # fmt: skip
+        return SampledPlan(profile, t, s, state.a, state.j, q, qd, qdd, qddd, k)
 
     def check(self, plan: SampledPlan) -> tuple[Array, BindingConstraint]:
-        """Largest ratio per joint and quantity (shape (6, 4)) and the worst one overall.
+        """Largest ratio per joint and quantity (shape (6, 4)) and the worst one overall, of a
+        plan with every sample (:func:`nurbsplan.optimize.trial.check_runs`: the library's
+        :func:`~nurbsplan.limits.check_limits`, analytic values and finite differences, at rest
+        before and after; and the profile's own ``|a| <= A_m``, ``|j| <= J_m``)."""
+        return check_runs([plan], self.limits, self.period, whole=True)
 
-        The joint limits are checked by :func:`nurbsplan.limits.check_limits` (analytic values
-        and backward finite differences from rest, the worse of the two); the tangential
-        ``|a| <= A_m``, ``|j| <= J_m`` of the law here.
-        """
-        trajectory = JointTrajectory(
-            t=plan.t,
-            s=plan.s,
-            u=np.full(plan.t.shape, np.nan),  # the table does not carry u; s locates samples
-            q=plan.q,
-            qd=plan.qd,
-            qdd=plan.qdd,
-            qddd=plan.qddd,
-            period=self.period,
-        )
-        report = check_limits(trajectory, self.limits, tolerance=0.0)
-        ratios = np.ascontiguousarray(report.ratio.T)
-        quantity, joint = np.unravel_index(int(np.argmax(report.ratio)), report.ratio.shape)
-        worst = BindingConstraint(
-            joint=int(joint) + 1,
-            quantity=QUANTITIES[int(quantity)],
-            ratio=float(report.ratio[quantity, joint]),
-            sample=int(plan.index[report.index[quantity, joint]]),
-            t=float(report.t[quantity, joint]),
-            s=float(report.s[quantity, joint]),
-        )
-        prof = plan.profile
-        path = (
-            ("path_acceleration", np.abs(plan.a) / prof.acceleration),
-            ("path_jerk", np.abs(plan.j) / prof.jerk),
-        )
-        for name, r in path:
-            i = int(np.argmax(np.nan_to_num(r, nan=-np.inf)))
-            if r[i] > 1.0 + PATH_LIMIT_RTOL and r[i] > worst.ratio:
-                worst = BindingConstraint(
-                    0, name, float(r[i]), int(plan.index[i]), float(plan.t[i]), float(plan.s[i])
-                )
-        return ratios, worst
+    def _check_selected(
+        self, profile: SCurveProfile, index: NDArray[np.intp], n: int
+    ) -> tuple[Array, BindingConstraint]:
+        parts = runs(self._sample(profile, index), n)
+        return check_runs(parts, self.limits, self.period, whole=False)
 
     def evaluate(
         self, feedrate: float, acceleration: float, jerk: float, exhaustive: bool = False
@@ -323,9 +156,11 @@ class FeedrateProblem:
         """One trial: sample the plan at (F, A_m, J_m) and check every limit.
 
         By default the cruise samples that provably cannot bind are skipped
-        (:mod:`nurbsplan.optimize.cruise`: two passes, the ramps and the intervals with the
-        largest bounds first, then every sample whose bound is not below the largest ratio
-        found); ``binding`` is the same as with ``exhaustive=True``, which checks every sample.
+        (:mod:`nurbsplan.optimize.cruise`): a first pass takes the largest analytic ratio of the
+        samples at rest at both ends and of the intervals with the largest bounds (a lower bound
+        of the trial's largest ratio), the check then covers the ramps and every cruise sample
+        whose bound is not below it, as runs (:func:`nurbsplan.optimize.trial.check_runs`);
+        ``binding`` is the same as with ``exhaustive=True``, which checks every sample.
         """
         profile = self.profile(feedrate, acceleration, jerk)
         n = grid_size(profile.duration, self.period)
@@ -334,10 +169,12 @@ class FeedrateProblem:
             ratio = self.bounds.interval_ratio(float(profile.v[3]))
             first = cruise_samples(self.bounds, profile, self.period, n, ratio=ratio)
             if first is not None:
-                threshold = self.check(self._sample(profile, first))[1].ratio
+                threshold = analytic_ratio(self._sample(profile, first), self.limits)
                 index = cruise_samples(self.bounds, profile, self.period, n, threshold, ratio)
-        plan = self._sample(profile, index)
-        ratios, worst = self.check(plan)
+        if index is None:
+            ratios, worst = self.check(self._sample(profile, None))
+        else:
+            ratios, worst = self._check_selected(profile, index, n)
         return FeedrateEvaluation(
             feedrate=feedrate,
             acceleration=acceleration,
@@ -346,7 +183,7 @@ class FeedrateProblem:
             samples=n,
             binding=worst,
             ratios=ratios,
-            checked=int(np.count_nonzero(plan.index >= 0)),
+            checked=n if index is None else int(index.size),
         )
 
     def rest_jerk_bound(self, jerk: float) -> BindingConstraint:
