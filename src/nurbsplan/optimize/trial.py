@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from nurbsplan.errors import InvalidInputError
 from nurbsplan.limits import QUANTITIES as LIMIT_QUANTITIES
 from nurbsplan.limits import check_limits
 from nurbsplan.profile import SCurveProfile
@@ -212,7 +213,13 @@ class SampledPlan:
 
 def runs(plan: SampledPlan, samples: int) -> list[SampledPlan]:
     """Split a plan of selected samples into runs of consecutive samples, with the standstill
-    before sample 0 and after sample ``samples - 1`` added to the runs that hold them."""
+    before sample 0 and after sample ``samples - 1`` added to the runs that hold them.
+
+    Raises
+    ------
+    InvalidInputError
+        A run with fewer than ``STANDSTILL + 1`` rows (no jerk stencil fits in it).
+    """
     cuts = np.concatenate([[0], np.flatnonzero(np.diff(plan.index) > 1) + 1, [plan.index.size]])
     out = []
     for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):  # a few runs, not samples
@@ -221,6 +228,11 @@ def runs(plan: SampledPlan, samples: int) -> list[SampledPlan]:
             run = run.at_rest(before=True)
         if run.index[-1] == samples - 1:
             run = run.at_rest(before=False)
+        if run.index.size <= STANDSTILL:
+            raise InvalidInputError(
+                f"run of samples {run.index[0]}..{run.index[-1]} has {run.index.size} rows; "
+                f"expected at least {STANDSTILL + 1}"
+            )
         out.append(run)
     return out
 
