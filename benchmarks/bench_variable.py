@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from nurbsplan import pipeline
+from nurbsplan.errors import InvalidInputError
 from nurbsplan.jobs import parse_job
 from nurbsplan.scenario import Scenario, paper_scenario, scenario_from_job
 from nurbsplan.variable.lower_bound import toppra_lower_bound
@@ -105,9 +106,13 @@ def _cases() -> None:
           f"{'var wall/cpu (s)':>17s}  breaks (continuity)  worst (c)")
     for name, text in CASES.items():
         sc: Scenario = scenario_from_job(parse_job(tomllib.loads(text), name, Path(".")))
-        const = pipeline.plan_constant(sc)
+        try:
+            const = pipeline.plan_constant(sc).plan
+        except InvalidInputError as exc:  # e.g. its joint-path table refuses a C1 knot
+            print(f"{name}: constant planner: {exc}")
+            const = None
         var, t_var = _best(partial(pipeline.plan_variable_feedrate, sc), 1)
-        d_const = const.plan.duration if const.plan is not None else float("nan")
+        d_const = const.duration if const is not None else float("nan")
         d_var = var.plan.duration if var.plan is not None else float("nan")
         cont = var.result.breaks.continuity.tolist()
         print(f"{name:20s} {d_const:13.4f} {d_var:11.4f} {d_var / d_const:8.4f} "

@@ -15,7 +15,9 @@ import numpy as np
 import pytest
 
 from nurbsplan import pipeline
+from nurbsplan.errors import InvalidInputError
 from nurbsplan.jobs import parse_job
+from nurbsplan.profile import plan_scurve
 from nurbsplan.robot.joint_path import finite_difference_derivatives
 from nurbsplan.scenario import Scenario, scenario_from_job
 from nurbsplan.variable import PathDerivatives, PathFunction, VariableLimits, plan_variable
@@ -130,15 +132,24 @@ def test_continuity_follows_the_knot_multiplicity(text, continuity):
     assert br.continuity.tolist() == [continuity]
 
 
-@pytest.mark.parametrize("text", [DEGREE2, CUBIC], ids=["degree2", "cubic"])
-def test_lead_cases_are_feasible_and_beat_the_constant_optimum(text):
+#: The constant-feedrate optima the lead reported for these cases (nurbsplan.optimize before
+#: main's 7b759f6, whose joint-path table now refuses the C1 knot of the degree-2 case), m/s.
+LEAD_OPTIMA = {"degree2": 7.33116e-3, "cubic": 10.2206e-3}
+
+
+@pytest.mark.parametrize(("name", "text"), [("degree2", DEGREE2), ("cubic", CUBIC)])
+def test_lead_cases_are_feasible_and_beat_the_constant_optimum(name, text):
     sc = _scenario(text)
     outcome = pipeline.plan_variable_feedrate(sc)
     assert outcome.result.feasible, outcome.result.message
     assert outcome.plan is not None and outcome.plan.feasible  # verify_law: IK at every sample
-    constant = pipeline.plan_constant(sc)
-    assert constant.plan is not None
-    assert outcome.plan.duration <= constant.plan.duration
+    try:
+        constant = pipeline.plan_constant(sc).plan
+    except InvalidInputError:  # the constant planner cannot tabulate a C1 path
+        law = plan_scurve(sc.arc.length, LEAD_OPTIMA[name], sc.acceleration, sc.jerk)
+        constant = pipeline.verify_law(sc, law, "constant")
+    assert constant is not None and constant.feasible
+    assert outcome.plan.duration <= constant.duration
 
 
 def test_a_corner_on_the_robot_stops_and_holds_every_limit():
