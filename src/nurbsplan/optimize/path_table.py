@@ -41,6 +41,11 @@ path. The IK source's own s-derivatives on the star carry about 2e-7 of relative
 within about 1e-6 of a direct evaluation, and the optimum is re-checked against the direct
 path (docs/optimisation.md)."""
 
+BREAK_JUMP_RTOL = 1e-6
+"""One-sided values at a break that differ by less than this fraction of the derivative's
+largest magnitude are the same value up to the source's round-off (and are averaged); larger
+differences are real jumps (a C1 knot's q'', a corner's q') and are kept."""
+
 TABLE_MAX_NODES = 1 << 16
 """Refinement gives up beyond this node count."""
 
@@ -171,7 +176,13 @@ def _continuous_at_breaks(values: PathDerivatives, last: NDArray[np.intp]) -> Pa
     for k, v in enumerate(values):
         v = np.array(v, dtype=float, copy=True)
         if k < 3:
-            v[a] = v[b] = 0.5 * (v[a] + v[b])
+            # Only where the path really is continuous: a C1 knot (q2 jumps) or a C0 corner
+            # (q1 jumps) keeps its one-sided values, or the table would smear a real jump.
+            scale = max(float(np.max(np.abs(v))), 1e-300)
+            same = np.abs(v[a] - v[b]) <= BREAK_JUMP_RTOL * scale
+            mean = 0.5 * (v[a] + v[b])
+            v[a] = np.where(same, mean, v[a])
+            v[b] = np.where(same, mean, v[b])
         out.append(v)
     return out[0], out[1], out[2], out[3]
 
