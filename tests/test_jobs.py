@@ -68,7 +68,8 @@ def test_relative_files_are_taken_from_the_job_folder(tmp_path: Path) -> None:
 
 
 BAD = [
-    ("[limits]\nacceleration_mm_s2 = -5\n", "limits.acceleration_mm_s2 = -5: expected a number > 0"),
+    ("[limits]\nacceleration_mm_s2 = -5\n",
+     "limits.acceleration_mm_s2 = -5: expected a number > 0"),
     ("[limits]\njerk_mm_s3 = 'fast'\n", "limits.jerk_mm_s3 = 'fast': expected a number"),
     ("[limits]\nacceleration = 5\n", "unknown field 'limits.acceleration': did you mean"),
     ("[planner]\nmode = 'fastest'\n", "planner.mode = 'fastest': expected one of 'constant'"),

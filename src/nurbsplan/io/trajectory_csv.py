@@ -43,7 +43,9 @@ def read_columns(path: str | Path) -> dict[str, np.ndarray]:
         raise InvalidInputError(f"{path}: no such trajectory file")
     size = path.stat().st_size
     if size > MAX_CSV_BYTES:
-        raise InvalidInputError(f"{path}: the file has {size} bytes; expected at most {MAX_CSV_BYTES}")
+        raise InvalidInputError(
+            f"{path}: the file has {size} bytes; expected at most {MAX_CSV_BYTES}"
+        )
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
@@ -71,7 +73,8 @@ def read_columns(path: str | Path) -> dict[str, np.ndarray]:
                 ) from None
             if not math.isfinite(value):
                 raise InvalidInputError(
-                    f"{path}: row {r}, column {header[c]!r} = {item.strip()!r}: expected a finite number"
+                    f"{path}: row {r}, column {header[c]!r} = {item.strip()!r}: "
+                    "expected a finite number"
                 )
             data[r - 2, c] = value
     return {name: data[:, c] for c, name in enumerate(header)}
