@@ -12,7 +12,8 @@ lengths and combines it with the law's ``sd, sdd, sddd`` by the chain rule::
 
 The limit check is the library's one check, :func:`nurbsplan.limits.check_limits`, on that
 trajectory (analytic derivatives and the finite differences a 1 kHz controller sees), plus the
-profile's own tangential acceleration and jerk against ``A_m`` and ``J_m``.
+profile's own tangential acceleration and jerk against ``A_m`` and ``J_m``
+(:mod:`nurbsplan.optimize.trial`, which also checks a trial given as runs of selected samples).
 
 Feedrate-independent bound (why many placements admit no feedrate): every S-curve starts and
 ends at rest with jerk ``+-J_m`` (phase 1 and phase 7), where ``sd = sdd = 0``, so there
@@ -22,7 +23,7 @@ joint i's jerk limit, no constant feedrate works with that ``J_m``: :func:`rest_
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -30,29 +31,30 @@ from numpy.typing import NDArray
 
 from nurbsplan.arclength import ArcLength, arc_length
 from nurbsplan.errors import InvalidInputError
-from nurbsplan.limits import QUANTITIES as LIMIT_QUANTITIES
-from nurbsplan.limits import check_limits
 from nurbsplan.nurbs import NurbsCurve
+from nurbsplan.optimize.cruise import CruiseBounds, cruise_bounds, cruise_samples
 from nurbsplan.optimize.path_table import JointPathTable, tabulate_path
-from nurbsplan.profile import SCurveProfile, plan_scurve
-from nurbsplan.robot.joint_path import (
-    JointTrajectory,
-    curve_derivatives_s,
-    joint_path_from_points,
+from nurbsplan.optimize.trial import (
+    PATH_LIMIT_RTOL,
+    QUANTITIES,
+    BindingConstraint,
+    FeedrateEvaluation,
+    SampledPlan,
+    analytic_ratio,
+    check_runs,
+    grid_size,
+    grid_times,
+    runs,
 )
+from nurbsplan.profile import SCurveProfile, plan_scurve
+from nurbsplan.robot.branch import IkOptions
+from nurbsplan.robot.joint_path import curve_derivatives_s, joint_path_from_points
 from nurbsplan.robot.model import JointLimits, RobotModel
 
 if TYPE_CHECKING:
     from nurbsplan.robot.placement import Placement
 
 Array = NDArray[np.float64]
-
-QUANTITIES = LIMIT_QUANTITIES + ("path_acceleration", "path_jerk")
-"""Names of the checked quantities; ``path_*`` are the tangential ones against A_m, J_m."""
-
-PATH_LIMIT_RTOL = 1e-9
-"""Slack on the profile's own |a| <= A_m and |j| <= J_m: the closed-form S-curve hits its
-limits exactly, up to round-off of its phase integration."""
 
 __all__ = [
     "PATH_LIMIT_RTOL",
@@ -62,113 +64,14 @@ __all__ = [
     "FeedrateProblem",
     "SampledPlan",
     "feedrate_problem",
+    "grid_size",
     "grid_times",
 ]
-
-
-@dataclass(frozen=True)
-class BindingConstraint:
-    """The worst (largest) limit ratio of a trial and where it happens.
-
-    Attributes
-    ----------
-    joint : int
-        Joint number 1..6 (KUKA's A1..A6); 0 for the tangential ``path_*`` quantities.
-    quantity : str
-        One of :data:`QUANTITIES`.
-    ratio : float
-        |value| / limit (dimensionless); feasible iff <= 1 (position: distance past the range,
-        reported as 1 + excess / range width).
-    sample : int
-        Sample index on the 1 kHz grid (-1 for a bound that is not tied to a sample).
-    t : float
-        Time of the sample (s).
-    s : float
-        Arc length of the sample (m).
-    """
-
-    joint: int
-    quantity: str
-    ratio: float
-    sample: int
-    t: float
-    s: float
-
-    def describe(self) -> str:
-        """One line in the paper's units, e.g. ``"A4 jerk at 1.3 x its limit (t = ...)"``."""
-        who = f"A{self.joint} {self.quantity}" if self.joint else self.quantity.replace("_", " ")
-        where = (
-            f"t = {self.t:.4f} s, s = {self.s * 1e3:.3f} mm"
-            if self.sample >= 0
-            else (f"s = {self.s * 1e3:.3f} mm")
-        )
-        return f"{who} at {self.ratio:.6g} x its limit ({where})"
-
-
-@dataclass(frozen=True)
-class FeedrateEvaluation:
-    """One trial plan: its limits, duration and worst ratio.
-
-    Attributes
-    ----------
-    feedrate, acceleration, jerk : float
-        F (m/s), A_m (m/s^2), J_m (m/s^3) of the S-curve.
-    duration : float
-        Machining time (s).
-    samples : int
-        Samples on the 1 kHz grid.
-    binding : BindingConstraint
-        The largest ratio over all joints, quantities and samples.
-    ratios : ndarray, shape (6, 4)
-        Largest ratio per joint (rows A1..A6) and quantity (position, velocity, acceleration,
-        jerk).
-    """
-
-    feedrate: float
-    acceleration: float
-    jerk: float
-    duration: float
-    samples: int
-    binding: BindingConstraint
-    ratios: Array
-
-    @property
-    def feasible(self) -> bool:
-        """Every ratio <= 1."""
-        return self.binding.ratio <= 1.0
 
 
 KNOT_SIDE_RTOL = 1e-11
 """One-sided limits at a knot are taken this fraction of the parameter domain inside the span:
 the s-derivatives then move by about |q^(4)| 1e-11 |C_u| (picometres), far below TABLE_RTOL."""
-
-GRID_RTOL = 1e-9
-"""Round-off absorbed when counting grid samples: N = ceil(duration / T - GRID_RTOL) + 1
-(docs/architecture.md, *Sample grid*)."""
-
-
-def grid_times(duration: float, period: float) -> Array:
-    """The 1 kHz grid ``t_k = k T``, ``k = 0 .. ceil(duration / T) - 1 + 1`` (s), shape (N,)."""
-    n = int(np.ceil(duration / period - GRID_RTOL)) + 1
-    return np.arange(n, dtype=float) * float(period)
-
-
-@dataclass(frozen=True)
-class SampledPlan:
-    """A trial's 1 kHz joint trajectory: ``t, s, a, j`` shape (N,) (s, m, m/s^2, m/s^3: the
-    law's time, arc length, tangential acceleration and jerk) and ``q, qd, qdd, qddd`` shape
-    (N, 6) (rad/s^k)."""
-
-    profile: SCurveProfile
-    t: Array
-    s: Array
-    a: Array
-    j: Array
-    q: Array
-    qd: Array
-    qdd: Array
-    qddd: Array
-
 
 @dataclass(frozen=True)
 class FeedrateProblem:
@@ -182,11 +85,18 @@ class FeedrateProblem:
         Joint position range (rad) and velocity, acceleration, jerk limits (rad/s^k).
     period : float
         Sampling period T (s), default 1 ms (the paper).
+    bounds : CruiseBounds, optional
+        Cruise-phase bounds of the table (computed from it when not given).
     """
 
     table: JointPathTable
     limits: JointLimits
     period: float = 1e-3
+    bounds: CruiseBounds | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.bounds is None:
+            object.__setattr__(self, "bounds", cruise_bounds(self.table, self.limits))
 
     @property
     def length(self) -> float:
@@ -201,10 +111,23 @@ class FeedrateProblem:
         """Machining time (s) of the S-curve: the objective, closed form and cheap."""
         return self.profile(feedrate, acceleration, jerk).duration
 
-    def sample(self, feedrate: float, acceleration: float, jerk: float) -> SampledPlan:
-        """The 1 kHz joint trajectory of the S-curve at (F, A_m, J_m), by the chain rule."""
-        profile = self.profile(feedrate, acceleration, jerk)
-        t = grid_times(profile.duration, self.period)
+    def sample(
+        self,
+        feedrate: float,
+        acceleration: float,
+        jerk: float,
+        index: NDArray[np.intp] | None = None,
+    ) -> SampledPlan:
+        """The 1 kHz joint trajectory of the S-curve at (F, A_m, J_m), by the chain rule.
+
+        ``index`` (sorted sample numbers) selects samples; default: all of them.
+        """
+        return self._sample(self.profile(feedrate, acceleration, jerk), index)
+
+    def _sample(self, profile: SCurveProfile, index: NDArray[np.intp] | None) -> SampledPlan:
+        n = grid_size(profile.duration, self.period)
+        k = np.arange(n, dtype=np.intp) if index is None else np.asarray(index, dtype=np.intp)
+        t = np.asarray(k * float(self.period), dtype=np.float64)
         state = profile.evaluate(t)
         s = np.clip(state.s, 0.0, self.length)
         q, q1, q2, q3 = self.table.evaluate(s)
@@ -212,61 +135,55 @@ class FeedrateProblem:
         qd = q1 * v
         qdd = q2 * v * v + q1 * a
         qddd = q3 * (v * v * v) + 3.0 * q2 * (v * a) + q1 * j
-        return SampledPlan(profile, t, s, state.a, state.j, q, qd, qdd, qddd)
+        return SampledPlan(profile, t, s, state.a, state.j, q, qd, qdd, qddd, k)
 
     def check(self, plan: SampledPlan) -> tuple[Array, BindingConstraint]:
-        """Largest ratio per joint and quantity (shape (6, 4)) and the worst one overall.
+        """Largest ratio per joint and quantity (shape (6, 4)) and the worst one overall, of a
+        plan with every sample (:func:`nurbsplan.optimize.trial.check_runs`: the library's
+        :func:`~nurbsplan.limits.check_limits`, analytic values and finite differences, at rest
+        before and after; and the profile's own ``|a| <= A_m``, ``|j| <= J_m``)."""
+        return check_runs([plan], self.limits, self.period, whole=True)
 
-        The joint limits are checked by :func:`nurbsplan.limits.check_limits` (analytic values
-        and backward finite differences from rest, the worse of the two); the tangential
-        ``|a| <= A_m``, ``|j| <= J_m`` of the law here.
+    def _check_selected(
+        self, profile: SCurveProfile, index: NDArray[np.intp], n: int
+    ) -> tuple[Array, BindingConstraint]:
+        parts = runs(self._sample(profile, index), n)
+        return check_runs(parts, self.limits, self.period, whole=False)
+
+    def evaluate(
+        self, feedrate: float, acceleration: float, jerk: float, exhaustive: bool = False
+    ) -> FeedrateEvaluation:
+        """One trial: sample the plan at (F, A_m, J_m) and check every limit.
+
+        By default the cruise samples that provably cannot bind are skipped
+        (:mod:`nurbsplan.optimize.cruise`): a first pass takes the largest analytic ratio of the
+        samples at rest at both ends and of the intervals with the largest bounds (a lower bound
+        of the trial's largest ratio), the check then covers the ramps and every cruise sample
+        whose bound is not below it, as runs (:func:`nurbsplan.optimize.trial.check_runs`);
+        ``binding`` is the same as with ``exhaustive=True``, which checks every sample.
         """
-        trajectory = JointTrajectory(
-            t=plan.t,
-            s=plan.s,
-            u=np.full(plan.t.shape, np.nan),  # the table does not carry u; s locates samples
-            q=plan.q,
-            qd=plan.qd,
-            qdd=plan.qdd,
-            qddd=plan.qddd,
-            period=self.period,
-        )
-        report = check_limits(trajectory, self.limits, tolerance=0.0)
-        ratios = np.ascontiguousarray(report.ratio.T)
-        quantity, joint = np.unravel_index(int(np.argmax(report.ratio)), report.ratio.shape)
-        worst = BindingConstraint(
-            joint=int(joint) + 1,
-            quantity=QUANTITIES[int(quantity)],
-            ratio=float(report.ratio[quantity, joint]),
-            sample=int(report.index[quantity, joint]),
-            t=float(report.t[quantity, joint]),
-            s=float(report.s[quantity, joint]),
-        )
-        prof = plan.profile
-        path = (
-            ("path_acceleration", np.abs(plan.a) / prof.acceleration),
-            ("path_jerk", np.abs(plan.j) / prof.jerk),
-        )
-        for name, r in path:
-            i = int(np.argmax(r))
-            if r[i] > 1.0 + PATH_LIMIT_RTOL and r[i] > worst.ratio:
-                worst = BindingConstraint(
-                    0, name, float(r[i]), i, float(plan.t[i]), float(plan.s[i])
-                )
-        return ratios, worst
-
-    def evaluate(self, feedrate: float, acceleration: float, jerk: float) -> FeedrateEvaluation:
-        """One trial: sample the plan at (F, A_m, J_m) and check every limit."""
-        plan = self.sample(feedrate, acceleration, jerk)
-        ratios, worst = self.check(plan)
+        profile = self.profile(feedrate, acceleration, jerk)
+        n = grid_size(profile.duration, self.period)
+        index = None
+        if not exhaustive and self.bounds is not None:
+            ratio = self.bounds.interval_ratio(float(profile.v[3]))
+            first = cruise_samples(self.bounds, profile, self.period, n, ratio=ratio)
+            if first is not None:
+                threshold = analytic_ratio(self._sample(profile, first), self.limits)
+                index = cruise_samples(self.bounds, profile, self.period, n, threshold, ratio)
+        if index is None:
+            ratios, worst = self.check(self._sample(profile, None))
+        else:
+            ratios, worst = self._check_selected(profile, index, n)
         return FeedrateEvaluation(
             feedrate=feedrate,
             acceleration=acceleration,
             jerk=jerk,
-            duration=plan.profile.duration,
-            samples=plan.t.size,
+            duration=profile.duration,
+            samples=n,
             binding=worst,
             ratios=ratios,
+            checked=n if index is None else int(index.size),
         )
 
     def rest_jerk_bound(self, jerk: float) -> BindingConstraint:
@@ -291,6 +208,7 @@ def feedrate_problem(
     period: float = 1e-3,
     arc: ArcLength | None = None,
     nodes: int = 257,
+    options: IkOptions | None = None,
 ) -> FeedrateProblem:
     """Tabulate the joint path of ``curve`` for ``robot`` at ``placement`` once, for many trials.
 
@@ -308,6 +226,9 @@ def feedrate_problem(
         Arc-length table of ``curve`` (computed if not given).
     nodes : int
         First node count of the table (refined until :data:`TABLE_RTOL` holds).
+    options : IkOptions, optional
+        IK branch choice; pass the scenario's anchored options so that every evaluation of
+        the path picks the same branch and the same 2 pi shift of each joint.
 
     Returns
     -------
@@ -336,7 +257,9 @@ def feedrate_problem(
             k = np.searchsorted(s_breaks, s[at])
             u[at] = knots[k] + side[at] * nudge
         c = curve_derivatives_s(curve, u, order=4)
-        path = joint_path_from_points(robot, placement, s, c[0], c[1], c[2], c[3], c[4])
+        path = joint_path_from_points(
+            robot, placement, s, c[0], c[1], c[2], c[3], c[4], options=options
+        )
         return path.q, path.q_s, path.q_ss, path.q_sss
 
     table = tabulate_path(source, arc.length, breaks=s_breaks, nodes=nodes)

@@ -78,7 +78,8 @@ class PathFunction:
         :class:`PathDerivatives`).
     curvature : callable or None
         ``curvature(s)`` -> shape (n,), the Cartesian curvature (1/m); needed only for the
-        chord-error and normal-acceleration limits.
+        chord-error and normal-acceleration limits. When None, a ``curvature`` attribute of
+        what ``joints`` returns is used (zeros if it has none).
     breaks : array_like, shape (k,)
         Arc lengths where ``q'''`` may jump (the images of the NURBS knots: a cubic NURBS is
         only C2 there). The planner puts constraint points on both sides of each.
@@ -99,16 +100,29 @@ class PathFunction:
         object.__setattr__(self, "breaks", b)
 
     def evaluate(self, s: ArrayLike) -> PathDerivatives:
-        """Evaluate the path at arc lengths ``s`` (shape (n,), m), clipped to ``[0, L]``."""
+        """Evaluate the path at arc lengths ``s`` (shape (n,), m), clipped to ``[0, L]``.
+
+        ``joints`` is called with the arc lengths in increasing order (a joint path that
+        follows an IK branch needs them in path order); the results come back in the order
+        of ``s``.
+        """
         ss = np.clip(np.asarray(s, dtype=float).ravel(), 0.0, self.length)
+        if ss.size > 1 and np.any(np.diff(ss) < 0.0):
+            order = np.argsort(ss, kind="stable")
+            p = self.evaluate(ss[order])
+            back = np.empty_like(order)
+            back[order] = np.arange(order.size)
+            return PathDerivatives(ss, p.q[back], p.q_s[back], p.q_ss[back], p.q_sss[back],
+                                   p.curvature[back])
         jp = self.joints(ss)
-        arrays = []
+        arrays: list[NDArray[np.float64]] = []
         for name in ("q", "q_s", "q_ss", "q_sss"):
             a = np.asarray(getattr(jp, name), dtype=float)
-            if a.ndim != 2 or a.shape[0] != ss.size:
+            expected = str(arrays[0].shape) if arrays else f"({ss.size}, m)"
+            if a.ndim != 2 or a.shape[0] != ss.size or (arrays and a.shape != arrays[0].shape):
                 raise InvalidInputError(
                     f"path returned {name} of shape {a.shape} for {ss.size} arc lengths; "
-                    f"expected ({ss.size}, m)"
+                    f"expected {expected}"
                 )
             if not np.all(np.isfinite(a)):
                 bad = int(np.argwhere(~np.isfinite(a))[0, 0])
@@ -117,7 +131,13 @@ class PathFunction:
                 )
             arrays.append(a)
         if self.curvature is None:
-            kappa = np.zeros(ss.size)
+            # a path object may carry its own curvature (e.g. PathDerivatives)
+            own = getattr(jp, "curvature", None)
+            kappa = np.zeros(ss.size) if own is None else np.abs(np.asarray(own, float).ravel())
+            if kappa.shape != ss.shape:
+                raise InvalidInputError(
+                    f"path returned curvature of shape {kappa.shape}; expected ({ss.size},)"
+                )
         else:
             kappa = np.abs(np.asarray(self.curvature(ss), dtype=float).ravel())
             if kappa.shape != ss.shape:
@@ -126,6 +146,28 @@ class PathFunction:
                 )
         q, q_s, q_ss, q_sss = arrays
         return PathDerivatives(ss, q, q_s, q_ss, q_sss, curvature=kappa)
+
+    def section(self, start: float, end: float, inset: float = 0.0) -> PathFunction:
+        """The stretch ``[start, end]`` as a path of its own (arc length from ``start``).
+
+        Arc lengths are clipped to ``[start + inset, end - inset]`` at the ends that are inside
+        this path (not at 0 or L), so that an end at a break sees the derivatives of its own
+        side (a plan stops at a corner; ``inset`` moves ``q`` by ``|q'| inset``).
+        """
+        lo = start + (inset if start > 0.0 else 0.0)
+        hi = end - (inset if end < self.length else 0.0)
+        if not (0.0 <= start < end <= self.length and lo < hi):
+            raise InvalidInputError(
+                f"section [{start!r}, {end!r}] m of a path of length {self.length!r} m; "
+                "expected 0 <= start < end <= length"
+            )
+
+        def joints(s: NDArray[np.float64]) -> PathDerivatives:
+            p = self.evaluate(np.clip(s + start, lo, hi))
+            return PathDerivatives(s, p.q, p.q_s, p.q_ss, p.q_sss, p.curvature)
+
+        inner = self.breaks[(self.breaks > start) & (self.breaks < end)] - start
+        return PathFunction(end - start, joints, None, inner)
 
 
 def path_from_samples(

@@ -1,58 +1,56 @@
-"""The variable-feedrate planner: caps, sequential LP, 1 kHz check and safety loop.
+"""The variable-feedrate planner: breaks, stretches, the 1 kHz check and the constant safeguard.
 
 Stages (see docs/variable-feedrate.md):
 
 1. evaluate the path on a grid and build the velocity-limit curve (:mod:`.limit_curve`);
-2. choose the S-curve caps from and to rest (:mod:`.caps`);
-3. optimise the squared feedrate between the caps by the sequential LP (:mod:`.programme`),
-   keeping the fastest iterate;
-4. check every limit at every sample (:mod:`.verify`); where a sample fails, add it as a
-   constraint point, tighten the margin around it and re-solve (the safety loop);
-5. return a :class:`VariablePlan` whose ``feasible`` flag is the check's verdict. A plan that
+2. measure the derivative jumps at the path's breaks (:mod:`.breaks`): the plan stops at the
+   C0 ones (corners) and caps the speed at the C1 ones;
+3. plan every stretch between stops from rest to rest (:mod:`.stretch`: S-curve caps, the
+   sequential LP, the sample check and its safety loop), joined by dwells that put each
+   stretch's start on the sample grid;
+4. check the whole law at every sample (:mod:`.verify`);
+5. the safeguard (:mod:`.baseline`): unless the plan is clearly faster than any constant
+   feedrate, search the fastest constant-feedrate S-curve that passes the same check, and
+   return it if it is faster (or if there is no feasible variable plan);
+6. return a :class:`VariablePlan` whose ``feasible`` flag is the check's verdict. A plan that
    fails the check is never flagged feasible.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from nurbsplan.errors import InfeasibleError
-from nurbsplan.variable.basis import BREAK_OFFSET, knot_breakpoints
-from nurbsplan.variable.caps import Cap, SegmentPlanner, choose_cap, make_cap, peak_speed
-from nurbsplan.variable.law import LawPiece, SquaredFeedrateSpline, VariableFeedrateLaw
+from nurbsplan.errors import InfeasibleError, InvalidInputError
+from nurbsplan.variable.baseline import (
+    BASELINE_TRIGGER,
+    constant_baseline,
+    constant_feedrate_estimate,
+)
+from nurbsplan.variable.basis import BREAK_OFFSET
+from nurbsplan.variable.breaks import PathBreaks, path_breaks
+from nurbsplan.variable.caps import SegmentPlanner
+from nurbsplan.variable.law import LawPiece, Rest, VariableFeedrateLaw
 from nurbsplan.variable.limit_curve import VelocityLimitCurve, velocity_limit_curve
 from nurbsplan.variable.limits import VariableLimits, VariableOptions
-from nurbsplan.variable.path import PathDerivatives, PathFunction
-from nurbsplan.variable.programme import (
-    BoundFunction,
-    Programme,
-    build_programme,
-    solve_programme,
-)
+from nurbsplan.variable.path import PathFunction
+from nurbsplan.variable.stretch import StretchPlan, plan_stretch, planning_grid
 from nurbsplan.variable.verify import SampleCheck, WorstRatio, check_law
 
 #: A limit counts as binding when its worst sample ratio reaches this value.
 BINDING_RATIO = 0.98
-#: Factor on the cap speeds when the LP between them is infeasible.
-CAP_RETRY_FACTOR = 0.7
-#: Attempts at lowering the cap speeds before the plan is declared infeasible.
-CAP_RETRIES = 5
-#: Neighbourhood (in knot spacings) around a failing sample whose margin a repair tightens.
-REPAIR_SPREAD = 2.0
+#: Without a feasible variable plan, the constant safeguard tries S-curves of at most this
+#: many samples (200 s at 1 kHz).
+BASELINE_MAX_SAMPLES = 200_000
 
 
 def default_segment_planner() -> SegmentPlanner:
     """:func:`nurbsplan.profile.plan_scurve`, imported when first needed."""
-    try:
-        from nurbsplan.profile import plan_scurve
-    except ImportError as exc:  # pragma: no cover - depends on the profile module landing
-        raise InfeasibleError(
-            "nurbsplan.profile.plan_scurve is not available; pass segment_planner="
-        ) from exc
+    from nurbsplan.profile import plan_scurve
+
     return plan_scurve
 
 
@@ -85,6 +83,10 @@ class VariablePlan:
         Duration (s) of each successful LP iterate.
     message : str
         What happened, in one line.
+    breaks : PathBreaks
+        The measured derivative jumps at the path's breaks (stops at the C0 ones).
+    constant_feedrate : float or None
+        The feedrate (m/s) of the constant S-curve the safeguard found, if it searched one.
     """
 
     law: VariableFeedrateLaw
@@ -98,6 +100,8 @@ class VariablePlan:
     planning_time: float
     history: tuple[float, ...]
     message: str
+    breaks: PathBreaks
+    constant_feedrate: float | None = None
 
     def require_feasible(self) -> VariablePlan:
         """Return self, or raise :class:`InfeasibleError` naming the worst violation."""
@@ -111,82 +115,45 @@ class VariablePlan:
         )
 
 
-def _grid(path: PathFunction, n: int) -> NDArray[np.float64]:
-    g = np.linspace(0.0, path.length, n)
-    b = path.breaks
-    return np.unique(np.concatenate([g, b - BREAK_OFFSET, b + BREAK_OFFSET]))
-
-
-def _bounds(
-    limits: VariableLimits, options: VariableOptions
-) -> tuple[BoundFunction, BoundFunction]:
-    """Functions PathDerivatives -> (hard, cruise) speed bounds with the planning margin."""
-    m = options.margin
-
-    def curve(p: PathDerivatives) -> VelocityLimitCurve:
-        return velocity_limit_curve(p, limits, options.period)
-
-    def hard(p: PathDerivatives) -> NDArray[np.float64]:
-        c = curve(p)
-        return np.minimum.reduce([
-            c.feedrate, m * c.chord, np.sqrt(m) * c.normal,
-            m * c.joint_velocity.min(axis=1),
-        ])
-
-    def cruise(p: PathDerivatives) -> NDArray[np.float64]:
-        c = curve(p)
-        return np.minimum.reduce([
-            hard(p), np.sqrt(m) * c.joint_acceleration.min(axis=1),
-            np.cbrt(m) * c.joint_jerk.min(axis=1),
-        ])
-
-    return hard, cruise
-
-
-def _law(
-    caps: tuple[Cap, Cap], spline: SquaredFeedrateSpline | None, length: float
-) -> VariableFeedrateLaw:
-    c0, c1 = caps
-    pieces = [LawPiece(0.0, 0.0, c0.law, "start cap")]
-    t, s = c0.law.duration, c0.length
-    if spline is not None:
-        pieces.append(LawPiece(t, s, spline, "spline"))
-        t, s = t + spline.duration, s + spline.length
-    pieces.append(LawPiece(t, length - c1.length, c1.law, "end cap"))
-    return VariableFeedrateLaw(tuple(pieces), length)
-
-
 def _binding(check: SampleCheck) -> tuple[WorstRatio, ...]:
     return tuple(sorted((w for w in check.worst if w.ratio >= BINDING_RATIO),
                         key=lambda w: -w.ratio))
 
 
-class _Optimiser:
-    """Runs the sequential LP on one stretch and keeps the fastest iterate."""
-
-    def __init__(self, prog: Programme, limits: VariableLimits, options: VariableOptions):
-        self.prog, self.limits, self.options = prog, limits, options
-        self.solves = 0
-        self.history: list[float] = []
-
-    def run(self, u0: NDArray[np.float64]) -> tuple[SquaredFeedrateSpline | None, NDArray]:
-        best: SquaredFeedrateSpline | None = None
-        best_u = u0
-        u = u0
-        for k in range(len(self.options.trust_growth) + 1):
-            sol = solve_programme(self.prog, u, self.limits)
-            self.solves += 1
-            if sol.coefficients is None:
-                break
-            spline = SquaredFeedrateSpline(self.prog.knots, sol.coefficients)
-            self.history.append(spline.duration)
-            if best is None or spline.duration < best.duration:
-                best, best_u = spline, u
-            if k == len(self.options.trust_growth):
-                break
-            x = spline.x(self.prog.points)
-            u = np.minimum(self.prog.hard**2, self.options.trust_growth[k] * x)
-        return best, best_u
+def _stretches(
+    path: PathFunction, limits: VariableLimits, opts: VariableOptions,
+    segment: SegmentPlanner, breaks: PathBreaks,
+    grid: tuple[NDArray[np.float64], VelocityLimitCurve],
+) -> tuple[VariableFeedrateLaw, SampleCheck, list[StretchPlan]]:
+    """Plan every stretch between stops and join them (one stretch: no join, no re-check;
+    ``grid`` is the whole path's planning grid and velocity-limit curve)."""
+    rough = breaks.rough()
+    edges = np.concatenate([[0.0], breaks.stops, [path.length]])
+    if edges.size == 2:
+        one = plan_stretch(path, limits, opts, segment, rough, grid)
+        return one.law, one.check, [one]
+    plans: list[StretchPlan] = []
+    pieces: list[LawPiece] = []
+    t = 0.0
+    for k, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
+        inside = (rough.s > a) & (rough.s < b)
+        local = PathBreaks(rough.s[inside] - a, rough.q_s_jump[inside],
+                           rough.q_ss_jump[inside], rough.continuity[inside],
+                           rough.speed[inside])
+        plan = plan_stretch(path.section(a, b, inset=BREAK_OFFSET), limits, opts, segment,
+                            local)
+        plans.append(plan)
+        pieces.extend(LawPiece(t + p.start_time, a + p.start_s, p.law, p.kind)
+                      for p in plan.law.pieces)
+        t += plan.law.duration
+        if k < edges.size - 2:
+            # rest until the next grid time: the next stretch's samples are its own check's
+            dwell = float(np.ceil(t / opts.period - 1e-9) * opts.period - t)
+            if dwell > 0.0:
+                pieces.append(LawPiece(t, b, Rest(dwell), "stop"))
+                t += dwell
+    law = VariableFeedrateLaw(tuple(pieces), path.length)
+    return law, check_law(law, path, limits, opts.period, opts.tolerance), plans
 
 
 def plan_variable(
@@ -206,134 +173,92 @@ def plan_variable(
     options : VariableOptions, optional
         Numerical options.
     segment_planner : callable, optional
-        ``(length, feedrate, acceleration, jerk, v_start, v_end) -> law`` for the S-curve caps;
-        defaults to :func:`nurbsplan.profile.plan_scurve`.
+        ``(length, feedrate, acceleration, jerk, v_start, v_end) -> law`` for the S-curve caps
+        and the constant safeguard; defaults to :func:`nurbsplan.profile.plan_scurve`.
 
     Returns
     -------
     VariablePlan
-        ``feasible`` is the verdict of the sample check at ``options.period``.
+        ``feasible`` is the verdict of the sample check at ``options.period``. Its duration is
+        never longer than that of the fastest constant-feedrate S-curve (``F``, ``A_m``,
+        ``J_m``) that passes the same check (the safeguard, :mod:`nurbsplan.variable.baseline`).
 
     Raises
     ------
     InfeasibleError
         If no cap from or to rest holds the limits, or the LP has no solution even with slow
-        caps.
+        caps, and no constant-feedrate S-curve passes the check either.
     """
     t_start = time.perf_counter()
     opts = options or VariableOptions()
     segment = segment_planner or default_segment_planner()
-    if path.evaluate(np.array([0.0])).q.shape[1] != limits.n_joints:
-        from nurbsplan.errors import InvalidInputError
-
+    joints = path.evaluate(np.array([0.0])).q.shape[1]
+    if joints != limits.n_joints:
         raise InvalidInputError(
-            f"path has {path.evaluate(np.array([0.0])).q.shape[1]} joints but limits have "
-            f"{limits.n_joints}; expected the same"
+            f"path has {joints} joints but limits have {limits.n_joints}; expected the same"
         )
-    s_grid = _grid(path, opts.grid_points)
+    s_grid = planning_grid(path, opts.grid_points)
     curve = velocity_limit_curve(path.evaluate(s_grid), limits, opts.period)
-    hard_fn, cruise_fn = _bounds(limits, opts)
-    cruise_grid = np.minimum.reduce([
-        curve.hard, np.sqrt(opts.margin) * curve.joint_acceleration.min(axis=1),
-        np.cbrt(opts.margin) * curve.joint_jerk.min(axis=1)])
-    L = path.length
-    solves, repairs = 0, 0
-    history: list[float] = []
-    v_cap = np.inf
-    extra = np.empty(0)
-    for _attempt in range(CAP_RETRIES + 1):
-        c0 = choose_cap(path, limits, opts, s_grid, cruise_grid, segment, True, v_cap)
-        c1 = choose_cap(path, limits, opts, s_grid, cruise_grid, segment, False, v_cap)
-        if c0.length + c1.length >= L:
-            vp = peak_speed(L, c0.acceleration, c0.jerk, c1.acceleration, c1.jerk)
-            d0, law0 = make_cap(segment, vp, c0.acceleration, c0.jerk, True)
-            d1, law1 = make_cap(segment, vp, c1.acceleration, c1.jerk, False)
-            caps = (Cap(vp, c0.acceleration, c0.jerk, d0, law0, True, c0.worst_ratio),
-                    Cap(vp, c1.acceleration, c1.jerk, L - d0, law1, False, c1.worst_ratio))
-            law = _law(caps, None, L)
-            check = check_law(law, path, limits, opts.period, opts.tolerance)
-            if check.passed:
-                return _result(law, check, curve, solves, 0, history, t_start,
-                               "rest-to-rest S-curve (no interior stretch)")
-            v_cap = vp * CAP_RETRY_FACTOR
-            continue
-        caps = (c0, c1)
-        s_a, s_b = c0.length, L - c1.length
-        x_a, x_b = c0.speed**2, c1.speed**2
-        floor = min(opts.min_feedrate**2, x_a, x_b)
-        bp = knot_breakpoints(s_grid, curve.limit, s_a, s_b, opts.knot_time, opts.knot_min,
-                              opts.knot_max)
-        prog = build_programme(path, bp, opts.collocation, extra, hard_fn, cruise_fn,
-                               opts.margin, x_a, x_b, floor)
-        opt = _Optimiser(prog, limits, opts)
-        spline, u_best = opt.run(np.minimum(prog.cruise, prog.hard) ** 2)
-        solves += opt.solves
-        history.extend(opt.history)
-        if spline is None:
-            v_cap = min(c0.speed, c1.speed) * CAP_RETRY_FACTOR
-            continue
-        law = _law(caps, spline, L)
-        check = check_law(law, path, limits, opts.period, opts.tolerance)
-        while not check.passed and repairs < opts.max_repairs:
-            repairs += 1
-            prog, fixed = _repair(prog, check, bp, path, limits, opts, hard_fn, cruise_fn)
-            sol = solve_programme(prog, np.maximum(u_best_at(prog, u_best, spline), floor),
-                                  limits)
-            solves += 1
-            if sol.coefficients is None:
-                break
-            spline = SquaredFeedrateSpline(prog.knots, sol.coefficients)
-            history.append(spline.duration)
-            law = _law(caps, spline, L)
-            check = check_law(law, path, limits, opts.period, opts.tolerance)
-        msg = "caps + squared-feedrate spline" + (f", {repairs} repairs" if repairs else "")
-        return _result(law, check, curve, solves, repairs, history, t_start, msg)
-    raise InfeasibleError(
-        "no plan found: the linear programme between the caps stays infeasible after "
-        f"{CAP_RETRIES} lower cap speeds (last cap speed {v_cap * 1e3:.4g} mm/s); the smallest "
-        f"velocity-limit value is {float(np.min(curve.limit)) * 1e3:.4g} mm/s at "
-        f"s = {float(curve.s[np.argmin(curve.limit)]) * 1e3:.4g} mm "
-        f"({curve.binding(int(np.argmin(curve.limit)))})"
-    )
-
-
-def u_best_at(prog: Programme, u_old: NDArray, spline: SquaredFeedrateSpline) -> NDArray:
-    """The trust cap for a repaired programme: the current spline's x with the last growth."""
-    return np.minimum(prog.hard**2, np.maximum(spline.x(prog.points), 0.0) * 1.0)
-
-
-def _repair(
-    prog: Programme, check: SampleCheck, bp: NDArray, path: PathFunction,
-    limits: VariableLimits, opts: VariableOptions, hard_fn: BoundFunction,
-    cruise_fn: BoundFunction,
-) -> tuple[Programme, int]:
-    """Add the failing samples as constraint points and tighten the margin around them."""
-    bad = check.violating_samples()
-    s_bad = check.s[bad]
-    worst = np.ones(bad.size)
-    for arr in check.ratios.values():
-        r = arr if arr.ndim == 1 else arr.max(axis=1)
-        worst = np.maximum(worst, r[bad])
-    extra = np.unique(np.concatenate([prog.points, s_bad]))
-    new = build_programme(path, bp, opts.collocation, extra, hard_fn, cruise_fn, opts.margin,
-                          prog.x_start, prog.x_end, prog.x_floor)
-    margin = np.interp(new.points, prog.points, prog.margin)
-    spread = REPAIR_SPREAD * opts.knot_max
-    for sb, r in zip(s_bad, worst, strict=True):
-        near = np.abs(new.points - sb) <= spread
-        margin[near] = np.minimum(margin[near], margin[near] / r * 0.999)
-    return replace(new, margin=margin), int(bad.size)
-
-
-def _result(
-    law: VariableFeedrateLaw, check: SampleCheck, curve: VelocityLimitCurve, solves: int,
-    repairs: int, history: list[float], t_start: float, message: str,
-) -> VariablePlan:
-    feasible = check.passed
-    if not feasible:
-        message += "; FAILS the sample check"
+    _require_min_feedrate(curve, opts)
+    breaks = path_breaks(path, limits, opts.period)
+    law: VariableFeedrateLaw | None = None
+    check: SampleCheck | None = None
+    plans: list[StretchPlan] = []
+    error: InfeasibleError | None = None
+    try:
+        law, check, plans = _stretches(path, limits, opts, segment, breaks, (s_grid, curve))
+    except InfeasibleError as exc:
+        error = exc
+    stops = breaks.stops.size
+    msg = "; ".join(dict.fromkeys(p.message for p in plans)) or "no variable plan"
+    if stops:
+        msg += f"; {stops} stop{'s' if stops > 1 else ''} at corners"
+    n_rough = int(np.sum(breaks.continuity == 1))
+    if n_rough:
+        msg += f"; {n_rough} C1 break{'s' if n_rough > 1 else ''} capped"
+    good = law is not None and check is not None and check.passed
+    # the safeguard: the constant S-curve, unless the plan is clearly faster than any
+    f_est = constant_feedrate_estimate(curve, path.length, limits)
+    d_est = segment(path.length, f_est, limits.acceleration, limits.jerk, 0.0, 0.0).duration
+    f_const: float | None = None
+    if law is None or not good or law.duration > BASELINE_TRIGGER * d_est:
+        f_min = (path.length / law.duration if law is not None and good
+                 else path.length / (BASELINE_MAX_SAMPLES * opts.period))
+        base = constant_baseline(path, limits, opts, segment, f_est, f_min)
+        if base is not None:
+            f_const = base.feedrate
+            if law is None or not good or base.law.duration < law.duration:
+                law = VariableFeedrateLaw((LawPiece(0.0, 0.0, base.law, "constant S-curve"),),
+                                          path.length)
+                check = base.check
+                msg = (f"constant-feedrate S-curve at F = {base.feedrate * 1e3:.6g} mm/s "
+                       f"(safeguard; the variable plan: {msg})")
+    if law is None or check is None:
+        raise error or InfeasibleError("no plan found")
     return VariablePlan(
-        law=law, duration=law.duration, feasible=feasible, check=check,
-        binding=_binding(check), limit_curve=curve, iterations=solves, repairs=repairs,
-        planning_time=time.perf_counter() - t_start, history=tuple(history), message=message,
+        law=law, duration=law.duration, feasible=check.passed, check=check,
+        binding=_binding(check), limit_curve=curve,
+        iterations=sum(p.solves for p in plans), repairs=sum(p.repairs for p in plans),
+        planning_time=time.perf_counter() - t_start,
+        history=tuple(h for p in plans for h in p.history),
+        message=msg + ("" if check.passed else "; FAILS the sample check"),
+        breaks=breaks, constant_feedrate=f_const,
     )
+
+
+def _require_min_feedrate(curve: VelocityLimitCurve, opts: VariableOptions) -> None:
+    """Raise if a speed bound that holds whatever sdd, sddd are falls below ``min_feedrate``
+    inside the path: no plan can pass there without (nearly) stopping."""
+    hard = curve.hard
+    inside = np.arange(hard.size)[1:-1]
+    if inside.size == 0:
+        return
+    k = int(inside[np.argmin(hard[inside])])
+    if hard[k] < opts.min_feedrate:
+        name, joint = curve.binding(k)
+        which = name if joint is None else f"{name} of joint {joint + 1}"
+        raise InfeasibleError(
+            f"the velocity-limit curve drops to {hard[k] * 1e3:.4g} mm/s at s = "
+            f"{curve.s[k] * 1e3:.4g} mm ({which}); expected at least min_feedrate = "
+            f"{opts.min_feedrate * 1e3:.4g} mm/s"
+        )

@@ -5,23 +5,23 @@ docs/architecture.md) the law gives ``s, sd, sdd, sddd``; the path gives ``q, q'
 ``s``; the chain rule gives the joint velocity, acceleration and jerk. Like
 :func:`nurbsplan.limits.check_limits`, the check also takes the backward finite differences of
 the sampled ``q`` (what a controller fed at ``1/T`` sees; the robot rests before ``t = 0`` and
-after the end) and keeps the worse of the two. Every ratio is ``|value| / limit``.
+after the end) and keeps the worse of the two. It works on any joint path (no robot model, no
+position range); on a robot, :func:`nurbsplan.limits.check_limits` of the interpolated
+trajectory is the end-to-end check (benchmarks/bench_variable.py, tests/test_variable_star.py).
+Every ratio is ``|value| / limit``.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from nurbsplan.interpolate import FeedrateLaw, sample_times
+from nurbsplan.robot.joint_path import finite_difference_derivatives
 from nurbsplan.variable.limits import VariableLimits
 from nurbsplan.variable.path import PathDerivatives, PathFunction
-
-#: Round-off absorbed when counting samples: N = ceil(duration / T - SAMPLE_GRID_RTOL) + 1.
-SAMPLE_GRID_RTOL = 1e-9
 
 JOINT_QUANTITIES = ("joint_velocity", "joint_acceleration", "joint_jerk")
 PATH_QUANTITIES = (
@@ -33,38 +33,8 @@ PATH_QUANTITIES = (
 )
 
 
-class StateLike(Protocol):
-    """Path state at sample times: ``t, s, v, a, j`` arrays of shape (n,)."""
-
-    @property
-    def t(self) -> NDArray[np.float64]: ...
-
-    @property
-    def s(self) -> NDArray[np.float64]: ...
-
-    @property
-    def v(self) -> NDArray[np.float64]: ...
-
-    @property
-    def a(self) -> NDArray[np.float64]: ...
-
-    @property
-    def j(self) -> NDArray[np.float64]: ...
-
-
-class LawLike(Protocol):
-    """A feedrate law: ``duration`` (s) and ``evaluate(t)`` -> state with t, s, v, a, j."""
-
-    @property
-    def duration(self) -> float: ...
-
-    def evaluate(self, t: NDArray[np.float64]) -> StateLike: ...
-
-
-def sample_times(duration: float, period: float) -> NDArray[np.float64]:
-    """The uniform sample grid ``t_k = k T`` up to the first time at or after ``duration``."""
-    n = int(math.ceil(duration / period - SAMPLE_GRID_RTOL)) + 1
-    return np.arange(max(n, 1), dtype=np.float64) * np.float64(period)
+#: A feedrate law (``duration``, ``evaluate(t) -> ProfileState``): the interpolators' protocol.
+LawLike = FeedrateLaw
 
 
 def joint_motion(
@@ -201,12 +171,19 @@ class SampleCheck:
 
 
 def _finite_differences(q: NDArray, period: float) -> tuple[NDArray, NDArray, NDArray]:
-    """Backward differences of samples (n, m), padded with rest before the first sample."""
-    padded = np.concatenate([np.repeat(q[:1], 3, axis=0), q], axis=0)
-    d1 = np.diff(padded, n=1, axis=0)[2:] / period
-    d2 = np.diff(padded, n=2, axis=0)[1:] / period**2
-    d3 = np.diff(padded, n=3, axis=0) / period**3
-    return d1, d2, d3
+    """Backward differences of samples (n, m) with the robot at rest before the first and after
+    the last sample, as :func:`nurbsplan.limits.check_limits` with ``at_rest=True``: the
+    robot module's :func:`~nurbsplan.robot.joint_path.finite_difference_derivatives` on the
+    samples extended by three copies of the last, and the stencils that end after the last
+    sample count at the last sample (their largest magnitude)."""
+    n = q.shape[0]
+    extended = np.concatenate([q, np.repeat(q[-1:], 3, axis=0)])
+    out = []
+    for d in finite_difference_derivatives(extended, period, start_at_rest=True):
+        body = d[:n].copy()
+        body[-1] = np.max(np.abs(d[n - 1 :]), axis=0)
+        out.append(body)
+    return out[0], out[1], out[2]
 
 
 def check_law(
