@@ -73,7 +73,7 @@ NOISE_ULPS = 2.0
 #: Bisection levels allowed per knot span (2**-40 of a span is below double resolution).
 MAX_LEVELS = 40
 
-#: Iterations allowed in u(s) (Newton from the inverse interpolant needs 0-2; bisection
+#: Iterations allowed in u(s) (Newton from the inverse interpolant needs 0-3; bisection
 #: fallbacks at most ~60).
 MAX_NEWTON_STEPS = 64
 
@@ -302,9 +302,10 @@ def arc_length(curve: NurbsCurve) -> ArcLength:
 def _inverse_coefficients(table: ArcLength) -> FloatArray:
     """Chebyshev coefficients (SERIES_POINTS, k) of u in sigma on each piece.
 
-    The speed series' nodes ``x_i`` have known arc lengths (one Clenshaw sum each); the
-    polynomial through the points ``(sigma(s(x_i)), x_i)`` (barycentric form) is evaluated at
-    the Chebyshev points in sigma. The images of Chebyshev points under a smooth monotone
+    The speed series' nodes ``x_i`` have known arc lengths (the antiderivative there, one
+    matrix product for all pieces); the polynomial through the points
+    ``(sigma(s(x_i)), x_i)`` (barycentric form) is evaluated at the Chebyshev points in
+    sigma. The images of Chebyshev points under a smooth monotone
     s(u) are nearly Chebyshev points, so this is accurate (to ~1e-14 of a piece on the star)
     wherever the speed varies moderately over a piece; elsewhere it is only the starting guess
     that Newton corrects. A piece without length (coincident points) gets the linear guess.
