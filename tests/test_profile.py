@@ -320,3 +320,13 @@ def test_closed_forms_agree_with_the_root_solve() -> None:
         elif v0 == v1:
             hits["cubic"] += 1
     assert min(hits.values()) > 50
+
+
+def test_regression_s_never_passes_the_length_before_the_end() -> None:
+    # Found by the long fuzz run: the last phase's polynomial gave s = L + 1.7e-16 at
+    # t = 2.0 < duration = 2.0000000000000004, so s decreased by an ulp at the end.
+    profile = plan_scurve(0.25, 1.0, 1.0, 1.0)
+    t = np.array([2.0, profile.duration, profile.duration + 1e-3])
+    s = profile.evaluate(t).s
+    assert np.all(np.diff(s) >= 0.0)
+    assert np.all(s <= 0.25)

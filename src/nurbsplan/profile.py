@@ -355,6 +355,10 @@ def evaluate_profile(profile: SCurveProfile, t: ArrayLike) -> ProfileState:
     jk = profile.jerks[k]
     a_k, v_k = profile.a[k], profile.v[k]
     s = profile.s[k] + h * (v_k + h * (a_k / 2.0 + h * jk / 6.0))
+    # The motion is monotone (v >= 0) from 0 to L: round-off of the last phase's polynomial
+    # must not carry s past L just before the end (it would make s decrease by an ulp there;
+    # found by the fuzz tests on plan_scurve(0.25, 1, 1, 1) at t = 2.0).
+    s = np.clip(s, 0.0, profile.length)
     v = v_k + h * (a_k + h * jk / 2.0)
     a = a_k + h * jk
     j = jk.copy() if isinstance(jk, np.ndarray) else np.asarray(jk)
