@@ -6,7 +6,10 @@ The law is a chain of pieces, each a feedrate law of its own (``duration``, ``ev
 2. the squared-feedrate spline ``x(s) = sd^2`` on ``[s_a, s_b]`` with ``x(s_a) = v_a^2``,
    ``x(s_b) = v_b^2`` and ``x'(s_a) = x'(s_b) = 0`` (so the acceleration is continuous at both
    joins),
-3. an S-curve from ``v_b`` to rest.
+3. an S-curve from ``v_b`` to rest;
+
+and, where the path has corners (stops, :mod:`nurbsplan.variable.breaks`), one such chain per
+stretch between them, joined by :class:`Rest` dwells.
 
 Time along the spline piece is ``t(s) = integral ds / sqrt(x(s))`` (Gauss-Legendre on fine
 sub-intervals); ``s(t)`` is its Newton inverse. Then ``sd = sqrt(x)``, ``sdd = x' / 2`` and
@@ -123,6 +126,19 @@ class SquaredFeedrateSpline:
         x0, x1, x2 = self.x(s), self.x(s, 1), self.x(s, 2)
         v = np.sqrt(np.maximum(x0, 0.0))
         return ProfileState(tt, s - self.s_start, v, 0.5 * x1, 0.5 * v * x2)
+
+
+@dataclass(frozen=True)
+class Rest:
+    """At rest for ``duration`` seconds (a dwell at a stop; ``s`` stays 0)."""
+
+    duration: float
+
+    def evaluate(self, t: ArrayLike) -> ProfileState:
+        """Zero motion at times ``t`` (s)."""
+        tt = np.asarray(t, dtype=float).ravel()
+        z = np.zeros(tt.size)
+        return ProfileState(tt, z, z, z, z)
 
 
 @dataclass(frozen=True, eq=False)
