@@ -42,6 +42,7 @@ from nurbsplan.optimize import (
     optimal_constant_feedrate,
     optimal_feedrate_and_limits,
 )
+from nurbsplan.optimize.feasibility import pinned_ik_options
 from nurbsplan.profile import plan_scurve
 from nurbsplan.robot.joint_path import JointTrajectory, joint_path, trajectory_from_path
 from nurbsplan.scenario import Scenario
@@ -199,9 +200,12 @@ def joint_path_function(scenario: Scenario) -> PathFunction:
     """The scenario's joint path as a :class:`~nurbsplan.variable.PathFunction` (exact IK)."""
     curve, arc = scenario.curve, scenario.arc
     breaks = arc.s_of_u(np.unique(curve.knots))
+    # one branch and one set of 2 pi shifts for every call (see pinned_ik_options)
+    options = pinned_ik_options(curve, scenario.robot, scenario.placement, arc)
 
     def joints(s: np.ndarray) -> Any:
-        return joint_path(curve, scenario.robot, scenario.placement, s, arc=arc)
+        return joint_path(curve, scenario.robot, scenario.placement, s, arc=arc,
+                          options=options)
 
     def kappa(s: np.ndarray) -> np.ndarray:
         return np.asarray(curvature(curve, arc.u_of_s(s)))

@@ -35,9 +35,11 @@ from nurbsplan.limits import check_limits
 from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.optimize.path_table import JointPathTable, tabulate_path
 from nurbsplan.profile import SCurveProfile, plan_scurve
+from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.joint_path import (
     JointTrajectory,
     curve_derivatives_s,
+    joint_path,
     joint_path_from_points,
 )
 from nurbsplan.robot.model import JointLimits, RobotModel
@@ -62,6 +64,7 @@ __all__ = [
     "FeedrateProblem",
     "SampledPlan",
     "feedrate_problem",
+    "pinned_ik_options",
     "grid_times",
 ]
 
@@ -138,9 +141,15 @@ class FeedrateEvaluation:
         return self.binding.ratio <= 1.0
 
 
-KNOT_SIDE_RTOL = 1e-11
-"""One-sided limits at a knot are taken this fraction of the parameter domain inside the span:
-the s-derivatives then move by about |q^(4)| 1e-11 |C_u| (picometres), far below TABLE_RTOL."""
+KNOT_SIDE_ULPS = 4
+"""One-sided limits at a knot: the right-hand limit is the value at the knot itself (the curve
+evaluates derivatives there from the right), the left-hand one is taken this many ulps of u
+below it. The point then moves by ``KNOT_SIDE_ULPS ulp(u) |C_u|`` (1e-13 m even for a span
+traversed at |C_u| = 100 m), so the node's value belongs to its s to round-off. A nudge
+proportional to the domain (1e-11 of it, the first version) moved a short span's point by
+nanometres (1.75e-9 m on a span with |C_u| = 175 m), an offset the table's refinement turned
+into a second-derivative error growing as 1/h (regression test
+``test_fuzz_pipeline.py::test_regression_table_converges_next_to_a_fast_span``)."""
 
 GRID_RTOL = 1e-9
 """Round-off absorbed when counting grid samples: N = ceil(duration / T - GRID_RTOL) + 1
@@ -284,6 +293,31 @@ class FeedrateProblem:
         )
 
 
+#: Samples of the probe that fixes the IK branch (:func:`pinned_ik_options`).
+BRANCH_PROBE_SAMPLES = 65
+
+
+def pinned_ik_options(
+    curve: NurbsCurve, robot: RobotModel, placement: Placement, arc: ArcLength | None = None
+) -> IkOptions:
+    """IK options that make every joint-path call follow the branch the path has from s = 0.
+
+    :func:`~nurbsplan.robot.joint_path.joint_path` chooses the branch *and* each joint's 2 pi
+    shift at the first sample of each call (the solution nearest the middle of the ranges).
+    A call starting elsewhere can choose differently: with the tool down and the path at
+    y = 0, joint 6 sits at +-180 deg and the nearest shift flips between calls, 360 deg apart
+    (regression test ``test_fuzz_pipeline.py::test_regression_joint_6_at_180_degrees``).
+    This applies the rule once, from s = 0, and returns that configuration with the start's
+    joint angles as the seed.
+    """
+    table = arc if arc is not None else arc_length(curve)
+    s = np.linspace(0.0, table.length, BRANCH_PROBE_SAMPLES)
+    probe = joint_path(curve, robot, placement, s, arc=table)
+    return IkOptions(
+        configuration=probe.configuration, seed=tuple(float(x) for x in probe.q[0])
+    )
+
+
 def feedrate_problem(
     curve: NurbsCurve,
     robot: RobotModel,
@@ -323,9 +357,8 @@ def feedrate_problem(
     if not (np.isfinite(period) and period > 0):
         raise InvalidInputError(f"period is {period!r}; expected a finite period > 0 (s)")
     arc = arc if arc is not None else arc_length(curve)
+    options = pinned_ik_options(curve, robot, placement, arc)
     knots = np.asarray(curve.breakpoints, dtype=float)[1:-1]
-    u_lo, u_hi = curve.domain
-    nudge = KNOT_SIDE_RTOL * (u_hi - u_lo)
     s_breaks = np.asarray(arc.s_of_u(knots), dtype=float) if knots.size else np.zeros(0)
 
     def source(s: Array, side: Array) -> tuple[Array, Array, Array, Array]:
@@ -334,9 +367,13 @@ def feedrate_problem(
         at = np.flatnonzero(np.isin(s, s_breaks) & (side != 0))
         if at.size:
             k = np.searchsorted(s_breaks, s[at])
-            u[at] = knots[k] + side[at] * nudge
+            left = side[at] < 0
+            below = knots[k] - KNOT_SIDE_ULPS * np.spacing(knots[k])
+            u[at] = np.where(left, below, knots[k])
         c = curve_derivatives_s(curve, u, order=4)
-        path = joint_path_from_points(robot, placement, s, c[0], c[1], c[2], c[3], c[4])
+        path = joint_path_from_points(
+            robot, placement, s, c[0], c[1], c[2], c[3], c[4], options=options
+        )
         return path.q, path.q_s, path.q_ss, path.q_sss
 
     table = tabulate_path(source, arc.length, breaks=s_breaks, nodes=nodes)

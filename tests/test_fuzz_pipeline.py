@@ -1,0 +1,451 @@
+"""Pipeline invariants on random scenarios, part 2: every planner, end to end (issue 9).
+
+Invariants, each over random scenarios from ``tests/strategies.py``:
+
+1. Every plan a planner returns (``plan_constant`` -> ``outcome.plan`` and
+   ``outcome.joint_aware_plan``, ``plan_variable_feedrate`` -> ``outcome.plan``) passes
+
+   - the library's own check again (``check_limits`` on the returned trajectory), and
+   - a naive reference written here: the sample grid rebuilt from the law, the commanded
+     point on the curve, Pinocchio's forward kinematics of the URDF (not the OPW code) at
+     *every* sample putting the TCP on that point with the commanded orientation, and the
+     backward differences of the sampled q -- with the robot at rest before the start and
+     after the end, as a controller sees it -- against the joint limits; the tangential
+     limits on the sampled law.
+
+2. A request nobody can serve -- unreachable, singular, outside a joint range, infeasible
+   limits -- raises the documented error type (``UnreachableError``, ``SingularityError``,
+   ``JointLimitError``, ``InfeasibleError``, ``InvalidInputError``) or returns a result
+   flagged infeasible with no plan: never NaN, never a silent violation, never a hang (each
+   case runs under a :data:`CASE_BUDGET_S` alarm).
+
+3. On a reachable scenario the only errors allowed are the ones the outcome table in
+   docs/reliability.md lists (a joint path the constant planner's table cannot represent, a
+   variable plan the LP cannot find); everything else is a failure.
+
+CI runs a few seeded cases per property (``tests/conftest.py``, profile ``ci``); the long run
+(``NURBSPLAN_FUZZ=long``) runs :data:`PIPELINE_EXAMPLES` of them (override with
+``NURBSPLAN_FUZZ_PIPELINE_EXAMPLES``). See docs/reliability.md for budgets and outcomes.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import replace
+from types import FrameType
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import HealthCheck, Phase, event, given, settings
+from hypothesis import strategies as st
+from numpy.testing import assert_allclose
+
+from nurbsplan.errors import (
+    InfeasibleError,
+    InvalidInputError,
+    JointLimitError,
+    NurbsplanError,
+    SingularityError,
+    UnreachableError,
+)
+from nurbsplan.limits import LIMIT_RTOL, check_limits
+from nurbsplan.pipeline import (
+    PATH_LIMIT_RTOL,
+    VerifiedPlan,
+    plan_constant,
+    plan_variable_feedrate,
+)
+from nurbsplan.robot.model import pinocchio_model
+from nurbsplan.scenario import Scenario
+from strategies import impossible_scenarios, reachable_scenarios
+
+LONG = os.environ.get("NURBSPLAN_FUZZ") == "long"
+
+#: Cases per pipeline property: few in CI (each costs 1 to 5 s on the 2-core machine), many
+#: in the long run.
+PIPELINE_EXAMPLES = int(os.environ.get("NURBSPLAN_FUZZ_PIPELINE_EXAMPLES", 0)) or (
+    150 if LONG else 6
+)
+
+#: Wall-clock budget of one case (s): a planner that has not answered by then hangs.
+CASE_BUDGET_S = 60.0
+
+#: Search box of the constant-feedrate planner in these tests (m/s): 2 mm/s keeps a trial's
+#: sample count (L / (F T)) small on the short random curves.
+FEEDRATE_BOUNDS = (0.002, 0.5)
+
+#: The commanded point lies on the curve: ``C(u_k)`` to this (m); C is evaluated by the same
+#: kernel, so only the interpolator's own arithmetic separates them.
+POINT_ATOL_M = 1e-12
+
+#: Forward kinematics of the planned q puts the TCP on the commanded point to this (m) and
+#: orientation (rad): the IK round-trip accuracy (tests/test_opw.py ROUNDTRIP_ATOL).
+IK_ROUNDTRIP_ATOL = 1e-9
+
+#: Errors an impossible request may raise, per way of being impossible.
+EXPECTED_ERRORS: dict[str, tuple[type[Exception], ...]] = {
+    "unreachable": (UnreachableError,),
+    "shoulder": (SingularityError, UnreachableError),
+    "wrist": (SingularityError,),
+    "joint_range": (JointLimitError,),
+    "infeasible": (InfeasibleError,),
+}
+
+#: Errors a *reachable* scenario may legitimately end in (docs/reliability.md, "Outcomes"):
+#: the constant planner's joint-path table gives up on paths with near-cusps (curvature
+#: radii of micrometres), and the variable planner's LP can find no plan on them.
+ALLOWED_ON_REACHABLE = (
+    (InvalidInputError, "joint path table: relative error"),
+    (InfeasibleError, "no plan found"),
+)
+
+PIPELINE_SETTINGS = settings(
+    max_examples=PIPELINE_EXAMPLES,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
+                           HealthCheck.data_too_large],
+    # Shrinking re-runs whole plans (seconds each, minutes in all): a failure is reported as
+    # drawn, and turned into a named regression test by hand.
+    phases=[Phase.explicit, Phase.reuse, Phase.generate],
+)  # fmt: skip
+
+
+class CaseTimeout(BaseException):
+    """A case ran past its budget (a BaseException, so no ``except Exception`` swallows it)."""
+
+
+@contextmanager
+def time_budget(seconds: float) -> Iterator[None]:
+    """Raise :class:`CaseTimeout` in the main thread if the block runs longer than ``seconds``.
+
+    SIGALRM interrupts Python code between bytecodes; a single long C call (one LP solve, one
+    huge allocation) delays it until the call returns.
+    """
+
+    def expire(signum: int, frame: FrameType | None) -> None:
+        raise CaseTimeout(f"the case ran longer than its budget of {seconds:g} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def test_time_budget_interrupts_a_hang() -> None:
+    with pytest.raises(CaseTimeout, match="budget of 0.2 s"), time_budget(0.2):
+        while True:
+            pass
+
+
+# -- the naive reference ---------------------------------------------------------------------
+
+
+def _backward_differences(q: np.ndarray, period: float) -> list[np.ndarray]:
+    """qd, qdd, qddd by backward differences of q padded with 3 standstill samples at each
+    end, one row per stencil ending at samples 0 .. n + 2; written out, not shared with src."""
+    padded = np.concatenate([np.repeat(q[:1], 3, axis=0), q, np.repeat(q[-1:], 3, axis=0)])
+    d1 = (padded[1:] - padded[:-1]) / period
+    d2 = (padded[2:] - 2 * padded[1:-1] + padded[:-2]) / period**2
+    d3 = (padded[3:] - 3 * padded[2:-1] + 3 * padded[1:-2] - padded[:-3]) / period**3
+    # rows ending at sample k = 0 .. n + 2 (the last three reach into the final standstill)
+    return [d1[2:], d2[1:], d3]
+
+
+def reference_check(
+    scenario: Scenario, plan: VerifiedPlan, acceleration: float, jerk: float
+) -> float:
+    """Check ``plan`` sample by sample with nothing but the curve, Pinocchio and arithmetic.
+
+    Returns the largest joint ratio (velocity, acceleration, jerk, incl. the standstills).
+    """
+    law, period = plan.law, scenario.period
+    assert math.isfinite(plan.duration) and plan.duration > 0
+    n = math.ceil(plan.duration / period - 1e-9) + 1
+    t = np.arange(n) * period
+    joints, cart = plan.joints, plan.cartesian
+    assert_allclose(joints.t, t, rtol=0, atol=1e-12 * max(1.0, plan.duration))
+    for name in ("q", "qd", "qdd", "qddd"):
+        assert np.all(np.isfinite(getattr(joints, name))), f"{name} is not finite"
+
+    # the law: rest to rest, inside the tangential limits at every sample
+    state = law.evaluate(t)
+    slack = 1 + PATH_LIMIT_RTOL
+    assert np.max(np.abs(state.v)) <= scenario.feedrate_max * slack
+    assert np.max(np.abs(state.a)) <= acceleration * slack
+    assert np.max(np.abs(state.j)) <= jerk * slack
+    assert abs(state.v[-1]) <= 1e-9 * scenario.feedrate_max and state.v[0] == 0.0
+    length = scenario.arc.length
+    s = np.clip(state.s, 0.0, length)
+    assert_allclose(cart.s, s, rtol=0, atol=1e-12 * length)
+    if scenario.interpolator == "exact":
+        assert_allclose(cart.u, scenario.arc.u_of_s(s), rtol=0, atol=1e-12)
+    assert cart.u[-1] == scenario.curve.domain[1]
+    point = scenario.curve.evaluate(cart.u)
+    assert_allclose(cart.position, point, rtol=0, atol=POINT_ATOL_M)
+
+    # Pinocchio FK of the planned q puts the TCP on the commanded point, tool as commanded
+    frame_w = scenario.placement.workpiece_in_base
+    expected = point @ frame_w[:3, :3].T + frame_w[:3, 3]
+    tool = scenario.placement.tool_in_flange
+    model = pinocchio_model(scenario.robot)
+    data = model.createData()
+    fid = model.getFrameId(scenario.robot.tool_frame)
+    position = np.empty((n, 3))
+    angle = np.empty(n)
+    target = scenario.placement.tool_rotation_in_base
+    for k in range(n):  # test oracle: one Pinocchio call per sample
+        pin.framesForwardKinematics(model, data, joints.q[k])
+        flange = data.oMf[fid]
+        position[k] = flange.translation + flange.rotation @ tool[:3, 3]
+        rotation = flange.rotation @ tool[:3, :3]
+        angle[k] = np.linalg.norm(pin.log3(target.T @ rotation))
+    assert_allclose(position, expected, rtol=0, atol=IK_ROUNDTRIP_ATOL)
+    assert np.max(angle) <= IK_ROUNDTRIP_ATOL
+
+    # joint limits: positions, and what a controller fed every T sees
+    limits = scenario.limits
+    q = joints.q
+    assert np.all(q >= limits.lower - LIMIT_RTOL * (limits.upper - limits.lower) / 2)
+    assert np.all(q <= limits.upper + LIMIT_RTOL * (limits.upper - limits.lower) / 2)
+    worst = 0.0
+    bounds = (limits.velocity, limits.acceleration, limits.jerk)
+    for k, (diff, bound) in enumerate(zip(_backward_differences(q, period), bounds,
+                                          strict=True)):  # fmt: skip
+        ratio = np.abs(diff) / bound
+        assert np.max(ratio) <= 1 + LIMIT_RTOL, (
+            f"quantity {k + 1}: naive finite-difference ratio {np.max(ratio):.9g} at stencil "
+            f"{int(np.argmax(np.max(ratio, axis=1)))} of {n} samples"
+        )
+        # the library's finite-difference ratio (stencils ending at samples 0 .. n-1) is the
+        # same number computed another way: equal to the stencil's round-off, 2^m eps |q| / T^m
+        # for the m-th difference (the two codes round differently)
+        inside = np.max(ratio[:n], axis=0)
+        reported = plan.report.finite_difference_ratio[k + 1]
+        order = k + 1
+        roundoff = 2.0**order * np.finfo(float).eps * np.max(np.abs(q), axis=0) / period**order
+        assert np.all(np.abs(inside - reported) <= 4 * roundoff / bound + 1e-12 * reported)
+        worst = max(worst, float(np.max(ratio)))
+    # ... and the library's check of the returned trajectory agrees that it passes
+    assert check_limits(joints, limits).passed
+    assert plan.report.passed
+    if (acceleration, jerk) == (scenario.acceleration, scenario.jerk):
+        assert plan.feasible  # the joint-aware plan has its own A_m, J_m by design
+    return worst
+
+
+def _outcome_of(error: BaseException | None) -> str:
+    return "ok" if error is None else type(error).__name__
+
+
+def _allowed_on_reachable(error: NurbsplanError) -> bool:
+    return any(isinstance(error, kind) and str(error).startswith(prefix)
+               for kind, prefix in ALLOWED_ON_REACHABLE)  # fmt: skip
+
+
+# -- invariant 1 and 3: reachable scenarios ----------------------------------------------------
+
+
+@PIPELINE_SETTINGS
+@given(reachable_scenarios())
+def test_every_constant_plan_passes_the_reference_check(scenario: Scenario) -> None:
+    try:
+        with time_budget(CASE_BUDGET_S):
+            outcome = plan_constant(scenario, feedrate_bounds=FEEDRATE_BOUNDS)
+    except NurbsplanError as error:
+        event(f"constant: {_outcome_of(error)}")
+        assert _allowed_on_reachable(error), f"unexpected {type(error).__name__}: {error}"
+        return
+    result = outcome.result
+    if outcome.plan is None:
+        event("constant: infeasible")
+        assert not result.feasible and math.isnan(result.feedrate)
+        assert result.message.startswith("no constant feedrate")
+        assert result.least_violating_feedrate > 0 and result.ratio_at_optimum > 1
+        return
+    event("constant: feasible")
+    assert result.feasible and FEEDRATE_BOUNDS[0] <= result.feedrate <= scenario.feedrate_max
+    worst = reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)
+    assert worst <= 1 + LIMIT_RTOL
+    # optimality witness: 0.1 % faster breaks a limit, unless F* is the box's upper end
+    assert result.above is not None
+    at_top = result.feedrate >= min(FEEDRATE_BOUNDS[1], scenario.feedrate_max) * (1 - 1e-9)
+    assert at_top or result.above.binding.ratio > 1.0
+
+
+@PIPELINE_SETTINGS
+@given(reachable_scenarios())
+def test_every_variable_plan_passes_the_reference_check(scenario: Scenario) -> None:
+    try:
+        with time_budget(CASE_BUDGET_S):
+            outcome = plan_variable_feedrate(scenario)
+    except NurbsplanError as error:
+        event(f"variable: {_outcome_of(error)}")
+        assert _allowed_on_reachable(error), f"unexpected {type(error).__name__}: {error}"
+        return
+    if outcome.plan is None:
+        event("variable: infeasible")
+        assert not outcome.result.feasible
+        assert outcome.result.check.violations, "an infeasible plan must say what it breaks"
+        return
+    event("variable: feasible")
+    assert outcome.result.feasible
+    reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)
+
+
+@settings(PIPELINE_SETTINGS, max_examples=max(2, PIPELINE_EXAMPLES // 3))
+@given(reachable_scenarios(tame=True))
+def test_every_joint_aware_plan_passes_the_reference_check(scenario: Scenario) -> None:
+    try:
+        with time_budget(CASE_BUDGET_S):
+            outcome = plan_constant(scenario, feedrate_bounds=FEEDRATE_BOUNDS, joint_aware=True)
+    except NurbsplanError as error:
+        event(f"joint_aware: {_outcome_of(error)}")
+        assert _allowed_on_reachable(error), f"unexpected {type(error).__name__}: {error}"
+        return
+    aware = outcome.joint_aware
+    assert aware is not None
+    if outcome.joint_aware_plan is None:
+        event("joint_aware: infeasible")
+        assert not aware.feasible
+        return
+    event("joint_aware: feasible")
+    law = outcome.joint_aware_plan.law
+    assert law.acceleration == aware.acceleration and law.jerk == aware.jerk
+    reference_check(scenario, outcome.joint_aware_plan, aware.acceleration, aware.jerk)
+    if outcome.plan is not None:  # searching (F, A_m, J_m) never loses to F alone
+        assert outcome.joint_aware_plan.duration <= outcome.plan.duration * (1 + 1e-6)
+
+
+# -- invariant 2: impossible requests --------------------------------------------------------
+
+
+def _fail_loudly(kind: str, run: object, scenario: Scenario) -> None:
+    assert callable(run)
+    try:
+        with time_budget(CASE_BUDGET_S):
+            outcome = run(scenario)
+    except NurbsplanError as error:
+        message = str(error)
+        event(f"{kind}: {type(error).__name__}")
+        assert isinstance(error, EXPECTED_ERRORS[kind]), f"{kind}: {type(error).__name__}: {error}"
+        assert message and "nan" not in message.lower().split()
+        if kind in ("unreachable", "shoulder", "wrist", "joint_range"):
+            assert "sample" in message  # it says where
+        return
+    # only the infeasible kind may return, and then flagged, with no plan
+    assert kind == "infeasible", f"{kind}: the planner returned instead of raising"
+    event(f"{kind}: flagged")
+    assert outcome.plan is None
+    result = outcome.result
+    assert not result.feasible
+    if hasattr(result, "rest_jerk_bound"):
+        assert result.rest_jerk_bound.ratio > 1.0  # the proof that no feedrate works
+
+
+@settings(PIPELINE_SETTINGS, max_examples=max(20, PIPELINE_EXAMPLES // 2))
+@given(impossible_scenarios(), st.sampled_from(["constant", "variable"]))
+def test_impossible_requests_fail_loudly(case: tuple[str, Scenario], planner: str) -> None:
+    kind, scenario = case
+    run = (
+        (lambda sc: plan_constant(sc, feedrate_bounds=FEEDRATE_BOUNDS))
+        if planner == "constant"
+        else plan_variable_feedrate
+    )
+    _fail_loudly(kind, run, scenario)
+
+
+# -- named regression tests (failures the fuzzing found) ---------------------------------------
+
+
+def small_scenario() -> Scenario:
+    """A 47 mm quarter-circle (cubic, rational) at (850, 0, 750) mm, the paper's limits."""
+    from nurbsplan.arclength import arc_length
+    from nurbsplan.nurbs import NurbsCurve
+    from nurbsplan.robot.model import kr16_2
+    from nurbsplan.robot.placement import Placement
+
+    r = 0.03
+    w = np.cos(np.pi / 4)
+    curve = NurbsCurve(2, [0, 0, 0, 1, 1, 1], [[r, 0, 0], [r, r, 0], [0, r, 0]], [1, w, 1])
+    frame = np.eye(4)
+    frame[:3, 3] = [0.85, 0.0, 0.75]
+    return Scenario(
+        name="quarter-circle", curve=curve, arc=arc_length(curve), robot=kr16_2(),
+        placement=Placement(workpiece_in_base=frame), feedrate_max=0.5, acceleration=0.5,
+        jerk=10.0, chord_error=None, normal_acceleration=None, period=1e-3,
+    )  # fmt: skip
+
+
+def test_regression_table_converges_next_to_a_fast_span() -> None:
+    """Found by test_every_constant_plan_passes_the_reference_check: degree-1 rational curves
+    with a short last span (traversed at |C_u| = 175 m in the case found) made the joint-path
+    table fail ("relative error of derivative 2 is 8.06e-06 at 513 nodes and no longer
+    shrinks"). The one-sided value at a knot was taken 1e-11 of the domain inside the span,
+    1.75 nm away in s, and the table's refinement turned that offset into an error growing as
+    1/h. Fixed in optimize/feasibility.py (KNOT_SIDE_ULPS); this curve fails without it."""
+    from nurbsplan.arclength import arc_length
+    from nurbsplan.nurbs import NurbsCurve
+    from nurbsplan.optimize.feasibility import feedrate_problem
+    from nurbsplan.optimize.path_table import TABLE_RTOL
+    from nurbsplan.robot.model import kr16_2
+    from nurbsplan.robot.placement import Placement
+
+    knots = [0, 0, 2.83601019e-04, 1.40963147e-01, 3.49040927e-01, 4.90405796e-01,
+             6.75998337e-01, 8.94355851e-01, 9.40838058e-01, 9.99716399e-01, 1, 1]
+    weights = [0.2392, 0.2942, 0.4250, 0.5057, 0.2520, 0.2512, 1.2957, 1.6989, 1.9678, 2.3769]
+    rng = np.random.default_rng(7)
+    points = rng.uniform(-0.02, 0.02, (10, 3))
+    points[:, 2] = 0.0
+    curve = NurbsCurve(1, knots, points, weights)
+    frame = np.eye(4)
+    frame[:3, 3] = [0.85, 0.0, 0.75]
+    arc = arc_length(curve)
+    speeds = np.linalg.norm(curve.evaluate(curve.breakpoints, nu=1), axis=1)
+    assert speeds.max() > 20.0  # the fast span that exposed the bug
+    problem = feedrate_problem(curve, kr16_2(), Placement(workpiece_in_base=frame), arc=arc)
+    assert np.max(problem.table.midpoint_error) <= TABLE_RTOL
+
+
+def test_regression_joint_6_at_180_degrees() -> None:
+    """Found while building this file's oracle: a 47 mm quarter circle at y = 0 with the tool
+    down (joint 6 at exactly -180 deg at the start) made plan_constant raise "joint path
+    table: relative error of derivative 0 is 1.98 at 513 nodes and no longer shrinks". The
+    IK picks each joint's 2 pi shift per call, nearest the middle of the range: the table's
+    node call (from s = 0, q6 = -180 deg) and its midpoint call (from s = h/2,
+    q6 = +179.6 deg) disagreed by 360 deg. Fixed by pinning the branch and the seed from
+    s = 0 (optimize/feasibility.py pinned_ik_options, also used by
+    pipeline.joint_path_function)."""
+    from nurbsplan.pipeline import joint_path_function
+
+    scenario = small_scenario()
+    outcome = plan_constant(scenario, feedrate_bounds=FEEDRATE_BOUNDS)
+    assert outcome.plan is not None
+    reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)
+    # the variable planner's path function: a call from mid-path continues the same branch
+    path = joint_path_function(scenario)
+    whole = path.joints(np.linspace(0.0, path.length, 101)).q
+    tail = path.joints(np.linspace(0.5 * path.length, path.length, 51)).q
+    assert_allclose(tail, whole[50:], rtol=0, atol=1e-12)
+
+
+@pytest.mark.xfail(
+    reason="VariableFeedrateLaw.evaluate(scalar) returns shape (1,); fixed in branch "
+    "'variable' (shape-preserving evaluate), not yet in main", strict=False,
+)
+def test_regression_taylor_interpolator_takes_the_variable_law() -> None:
+    """Found by test_every_variable_plan_passes_the_reference_check: with the Taylor
+    interpolator, ``verify_law`` crashed with TypeError ("only 0-dimensional arrays can be
+    converted to Python scalars") on every feasible variable plan: interpolate_taylor calls
+    ``float(law.evaluate(law.duration).s)``."""
+    scenario = replace(small_scenario(), interpolator="taylor")
+    outcome = plan_variable_feedrate(scenario)
+    assert outcome.plan is not None
+    assert outcome.plan.cartesian.method.startswith("taylor")
