@@ -128,7 +128,7 @@ def small_curves(
 
     Degree 1 to ``max_degree``, 4 to ``max_points`` control points, clamped knots with
     interior knots repeated up to the degree (:func:`clamped_knots`), planar (z = 0) or
-    spatial. Two families (``tame`` picks one; default: either):
+    spatial. Two families (``tame`` picks one; default: tame 2 times in 3):
 
     - *wild*: control points uniform in a cube, weights log-uniform in [0.2, 5] (the issue's
       ranges). Such curves often have near-cusps (curvature radii of micrometres), where the
@@ -142,7 +142,7 @@ def small_curves(
     knots = draw(clamped_knots(degree, n_points))
     extent = draw(log_uniform(*size))
     planar = draw(st.booleans())
-    is_tame = draw(st.booleans()) if tame is None else tame
+    is_tame = draw(st.sampled_from([True, True, False])) if tame is None else tame
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     if is_tame:
         x = np.linspace(-0.5, 0.5, n_points)

@@ -41,7 +41,7 @@ from types import FrameType
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import HealthCheck, Phase, event, given, settings
+from hypothesis import HealthCheck, Phase, event, example, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
@@ -59,7 +59,9 @@ from nurbsplan.pipeline import (
     VerifiedPlan,
     plan_constant,
     plan_variable_feedrate,
+    verify_law,
 )
+from nurbsplan.profile import plan_scurve
 from nurbsplan.robot.model import pinocchio_model
 from nurbsplan.scenario import Scenario
 from strategies import impossible_scenarios, reachable_scenarios
@@ -159,6 +161,24 @@ def _backward_differences(q: np.ndarray, period: float) -> list[np.ndarray]:
     return [d1[2:], d2[1:], d3]
 
 
+def tcp_from_joints(scenario: Scenario, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pinocchio FK of the URDF (not the OPW code): TCP positions (n, 3) in the base frame (m)
+    and the angle (n,) between the TCP orientation and the commanded one (rad)."""
+    tool = scenario.placement.tool_in_flange
+    target = scenario.placement.tool_rotation_in_base
+    model = pinocchio_model(scenario.robot)
+    data = model.createData()
+    fid = model.getFrameId(scenario.robot.tool_frame)
+    position = np.empty((len(q), 3))
+    angle = np.empty(len(q))
+    for k in range(len(q)):  # test oracle: one Pinocchio call per sample
+        pin.framesForwardKinematics(model, data, q[k])
+        flange = data.oMf[fid]
+        position[k] = flange.translation + flange.rotation @ tool[:3, 3]
+        angle[k] = np.linalg.norm(pin.log3(target.T @ flange.rotation @ tool[:3, :3]))
+    return position, angle
+
+
 def reference_check(
     scenario: Scenario, plan: VerifiedPlan, acceleration: float, jerk: float
 ) -> float:
@@ -194,19 +214,7 @@ def reference_check(
     # Pinocchio FK of the planned q puts the TCP on the commanded point, tool as commanded
     frame_w = scenario.placement.workpiece_in_base
     expected = point @ frame_w[:3, :3].T + frame_w[:3, 3]
-    tool = scenario.placement.tool_in_flange
-    model = pinocchio_model(scenario.robot)
-    data = model.createData()
-    fid = model.getFrameId(scenario.robot.tool_frame)
-    position = np.empty((n, 3))
-    angle = np.empty(n)
-    target = scenario.placement.tool_rotation_in_base
-    for k in range(n):  # test oracle: one Pinocchio call per sample
-        pin.framesForwardKinematics(model, data, joints.q[k])
-        flange = data.oMf[fid]
-        position[k] = flange.translation + flange.rotation @ tool[:3, 3]
-        rotation = flange.rotation @ tool[:3, :3]
-        angle[k] = np.linalg.norm(pin.log3(target.T @ rotation))
+    position, angle = tcp_from_joints(scenario, joints.q)
     assert_allclose(position, expected, rtol=0, atol=IK_ROUNDTRIP_ATOL)
     assert np.max(angle) <= IK_ROUNDTRIP_ATOL
 
@@ -245,7 +253,11 @@ def _outcome_of(error: BaseException | None) -> str:
     return "ok" if error is None else type(error).__name__
 
 
-def _allowed_on_reachable(error: NurbsplanError) -> bool:
+def _allowed_on_reachable(error: NurbsplanError, scenario: Scenario) -> bool:
+    if scenario.interpolator == "taylor" and isinstance(error, InfeasibleError):
+        # The optimum is found on the exact path; the Taylor samples drift from it and can
+        # break a limit there. Loud, documented (docs/reliability.md, "Findings").
+        return "failed the independent sample check" in str(error)
     return any(isinstance(error, kind) and str(error).startswith(prefix)
                for kind, prefix in ALLOWED_ON_REACHABLE)  # fmt: skip
 
@@ -253,15 +265,45 @@ def _allowed_on_reachable(error: NurbsplanError) -> bool:
 # -- invariant 1 and 3: reachable scenarios ----------------------------------------------------
 
 
+def small_scenario() -> Scenario:
+    """A 47 mm quarter-circle (cubic, rational) at (850, 0, 750) mm, the paper's limits."""
+    from nurbsplan.arclength import arc_length
+    from nurbsplan.nurbs import NurbsCurve
+    from nurbsplan.robot.model import kr16_2
+    from nurbsplan.robot.placement import Placement
+
+    r = 0.03
+    w = np.cos(np.pi / 4)
+    curve = NurbsCurve(2, [0, 0, 0, 1, 1, 1], [[r, 0, 0], [r, r, 0], [0, r, 0]], [1, w, 1])
+    frame = np.eye(4)
+    frame[:3, 3] = [0.85, 0.0, 0.75]
+    return Scenario(
+        name="quarter-circle", curve=curve, arc=arc_length(curve), robot=kr16_2(),
+        placement=Placement(workpiece_in_base=frame), feedrate_max=0.5, acceleration=0.5,
+        jerk=10.0, chord_error=None, normal_acceleration=None, period=1e-3,
+    )  # fmt: skip
+
+
+def infeasible_scenario() -> Scenario:
+    """:func:`small_scenario` with joint jerk limits 1e-5 of the KR 16-2's: no plan exists."""
+    scenario = small_scenario()
+    limits = scenario.limits
+    robot = replace(scenario.robot, limits=replace(limits, jerk=limits.jerk * 1e-5))
+    return replace(scenario, name="infeasible", robot=robot)
+
+
+
+
 @PIPELINE_SETTINGS
 @given(reachable_scenarios())
+@example(small_scenario())
 def test_every_constant_plan_passes_the_reference_check(scenario: Scenario) -> None:
     try:
         with time_budget(CASE_BUDGET_S):
             outcome = plan_constant(scenario, feedrate_bounds=FEEDRATE_BOUNDS)
     except NurbsplanError as error:
         event(f"constant: {_outcome_of(error)}")
-        assert _allowed_on_reachable(error), f"unexpected {type(error).__name__}: {error}"
+        assert _allowed_on_reachable(error, scenario), f"unexpected {type(error).__name__}: {error}"
         return
     result = outcome.result
     if outcome.plan is None:
@@ -282,13 +324,14 @@ def test_every_constant_plan_passes_the_reference_check(scenario: Scenario) -> N
 
 @PIPELINE_SETTINGS
 @given(reachable_scenarios())
+@example(small_scenario())
 def test_every_variable_plan_passes_the_reference_check(scenario: Scenario) -> None:
     try:
         with time_budget(CASE_BUDGET_S):
             outcome = plan_variable_feedrate(scenario)
     except NurbsplanError as error:
         event(f"variable: {_outcome_of(error)}")
-        assert _allowed_on_reachable(error), f"unexpected {type(error).__name__}: {error}"
+        assert _allowed_on_reachable(error, scenario), f"unexpected {type(error).__name__}: {error}"
         return
     if outcome.plan is None:
         event("variable: infeasible")
@@ -302,13 +345,14 @@ def test_every_variable_plan_passes_the_reference_check(scenario: Scenario) -> N
 
 @settings(PIPELINE_SETTINGS, max_examples=max(2, PIPELINE_EXAMPLES // 3))
 @given(reachable_scenarios(tame=True))
+@example(small_scenario())
 def test_every_joint_aware_plan_passes_the_reference_check(scenario: Scenario) -> None:
     try:
         with time_budget(CASE_BUDGET_S):
             outcome = plan_constant(scenario, feedrate_bounds=FEEDRATE_BOUNDS, joint_aware=True)
     except NurbsplanError as error:
         event(f"joint_aware: {_outcome_of(error)}")
-        assert _allowed_on_reachable(error), f"unexpected {type(error).__name__}: {error}"
+        assert _allowed_on_reachable(error, scenario), f"unexpected {type(error).__name__}: {error}"
         return
     aware = outcome.joint_aware
     assert aware is not None
@@ -352,6 +396,8 @@ def _fail_loudly(kind: str, run: object, scenario: Scenario) -> None:
 
 @settings(PIPELINE_SETTINGS, max_examples=max(20, PIPELINE_EXAMPLES // 2))
 @given(impossible_scenarios(), st.sampled_from(["constant", "variable"]))
+@example(("infeasible", infeasible_scenario()), "constant")
+@example(("infeasible", infeasible_scenario()), "variable")
 def test_impossible_requests_fail_loudly(case: tuple[str, Scenario], planner: str) -> None:
     kind, scenario = case
     run = (
@@ -363,25 +409,6 @@ def test_impossible_requests_fail_loudly(case: tuple[str, Scenario], planner: st
 
 
 # -- named regression tests (failures the fuzzing found) ---------------------------------------
-
-
-def small_scenario() -> Scenario:
-    """A 47 mm quarter-circle (cubic, rational) at (850, 0, 750) mm, the paper's limits."""
-    from nurbsplan.arclength import arc_length
-    from nurbsplan.nurbs import NurbsCurve
-    from nurbsplan.robot.model import kr16_2
-    from nurbsplan.robot.placement import Placement
-
-    r = 0.03
-    w = np.cos(np.pi / 4)
-    curve = NurbsCurve(2, [0, 0, 0, 1, 1, 1], [[r, 0, 0], [r, r, 0], [0, r, 0]], [1, w, 1])
-    frame = np.eye(4)
-    frame[:3, 3] = [0.85, 0.0, 0.75]
-    return Scenario(
-        name="quarter-circle", curve=curve, arc=arc_length(curve), robot=kr16_2(),
-        placement=Placement(workpiece_in_base=frame), feedrate_max=0.5, acceleration=0.5,
-        jerk=10.0, chord_error=None, normal_acceleration=None, period=1e-3,
-    )  # fmt: skip
 
 
 def test_regression_table_converges_next_to_a_fast_span() -> None:
@@ -434,6 +461,25 @@ def test_regression_joint_6_at_180_degrees() -> None:
     whole = path.joints(np.linspace(0.0, path.length, 101)).q
     tail = path.joints(np.linspace(0.5 * path.length, path.length, 51)).q
     assert_allclose(tail, whole[50:], rtol=0, atol=1e-12)
+
+
+def test_regression_taylor_joints_are_the_ik_of_the_commanded_points() -> None:
+    """Found by test_every_constant_plan_passes_the_reference_check: with the Taylor
+    interpolator, Pinocchio's FK of the verified q missed the commanded points by up to
+    1.2e-8 m. verify_law solved the IK at u(s(t_k)) (the law's exact arc length) instead of
+    at the Taylor interpolator's u_k, so the trajectory it checked was not the one commanded
+    (they differ by the Taylor drift). Fixed in pipeline.verify_law, which now solves the IK
+    at the Cartesian samples (robot.joint_path.joint_trajectory). Here the drift is 1.6 um."""
+    scenario = replace(small_scenario(), interpolator="taylor", period=4e-3)
+    law = plan_scurve(scenario.arc.length, 0.05, scenario.acceleration, scenario.jerk)
+    plan = verify_law(scenario, law, "constant")
+    cart = plan.cartesian
+    drift = np.max(np.abs(cart.s - scenario.arc.s_of_u(cart.u)))
+    assert drift > 1000 * IK_ROUNDTRIP_ATOL  # the Taylor drift that exposed the bug
+    frame_w = scenario.placement.workpiece_in_base
+    commanded = cart.position @ frame_w[:3, :3].T + frame_w[:3, 3]
+    position, _ = tcp_from_joints(scenario, plan.joints.q)
+    assert_allclose(position, commanded, rtol=0, atol=IK_ROUNDTRIP_ATOL)
 
 
 @pytest.mark.xfail(

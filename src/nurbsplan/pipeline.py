@@ -44,7 +44,7 @@ from nurbsplan.optimize import (
 )
 from nurbsplan.optimize.feasibility import pinned_ik_options
 from nurbsplan.profile import plan_scurve
-from nurbsplan.robot.joint_path import JointTrajectory, joint_path, trajectory_from_path
+from nurbsplan.robot.joint_path import JointTrajectory, joint_path, joint_trajectory
 from nurbsplan.scenario import Scenario
 from nurbsplan.variable import (
     PathFunction,
@@ -117,13 +117,10 @@ def verify_law(scenario: Scenario, law: Any, name: str) -> VerifiedPlan:
         cartesian = interpolate(scenario.curve, law, scenario.period)
     else:
         cartesian = interpolate_exact(scenario.curve, law, scenario.period, arc=scenario.arc)
-    path = joint_path(
-        scenario.curve, scenario.robot, scenario.placement, cartesian.s, arc=scenario.arc
-    )
-    joints = trajectory_from_path(
-        path, cartesian.t, cartesian.u, cartesian.sd, cartesian.sdd, cartesian.sddd,
-        cartesian.period,
-    )
+    # IK of the commanded points C(u_k), the interpolator's u (for the Taylor interpolator it
+    # drifts from u(s(t_k)); solving at s(t_k) instead checked a trajectory nobody commands:
+    # test_fuzz_pipeline.py::test_regression_taylor_joints_are_the_ik_of_the_commanded_points)
+    joints = joint_trajectory(cartesian, scenario.robot, scenario.placement, scenario.curve)
     report = check_limits(joints, scenario.limits)
     path_ratio = {
         "feedrate": float(np.max(np.abs(cartesian.sd)) / scenario.feedrate_max),
