@@ -28,7 +28,7 @@ from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.robot.model import JointLimits, kr16_2, kr16_2_limits
 from nurbsplan.robot.opw import opw_forward
 from nurbsplan.robot.placement import TOOL_DOWN, Placement
-from nurbsplan.scenario import Scenario
+from nurbsplan.scenario import Scenario, anchored
 
 #: A point well inside the KR 16-2's workspace (m, base frame): the paper placement's.
 WORKSPACE_CENTRE = np.array([0.8, 0.0, 0.8])
@@ -243,13 +243,14 @@ def reachable_scenarios(
     feedrate, acceleration, jerk = draw(
         st.tuples(log_uniform(0.02, 0.5), log_uniform(0.05, 2.0), log_uniform(0.5, 50.0))
     )
-    return Scenario(
+    # anchored: the IK branch fixed at the path's start, as scenario_from_job does
+    return anchored(Scenario(
         name="fuzz", curve=curve, arc=arc_length_or_reject(curve), robot=robot,
         placement=Placement(workpiece_in_base=frame), feedrate_max=feedrate,
         acceleration=acceleration, jerk=jerk, chord_error=None, normal_acceleration=None,
         period=draw(st.sampled_from([0.5e-3, 1e-3, 2e-3, 4e-3])),
         interpolator=draw(st.sampled_from(["exact", "exact", "taylor"])),
-    )  # fmt: skip
+    ))  # fmt: skip
 
 
 # -- impossible requests (the error paths) -----------------------------------------------------

@@ -22,7 +22,7 @@ joint i's jerk limit, no constant feedrate works with that ``J_m``: :func:`rest_
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -298,7 +298,11 @@ BRANCH_PROBE_SAMPLES = 65
 
 
 def pinned_ik_options(
-    curve: NurbsCurve, robot: RobotModel, placement: Placement, arc: ArcLength | None = None
+    curve: NurbsCurve,
+    robot: RobotModel,
+    placement: Placement,
+    arc: ArcLength | None = None,
+    options: IkOptions | None = None,
 ) -> IkOptions:
     """IK options that make every joint-path call follow the branch the path has from s = 0.
 
@@ -307,14 +311,18 @@ def pinned_ik_options(
     A call starting elsewhere can choose differently: with the tool down and the path at
     y = 0, joint 6 sits at +-180 deg and the nearest shift flips between calls, 360 deg apart
     (regression test ``test_fuzz_pipeline.py::test_regression_joint_6_at_180_degrees``).
-    This applies the rule once, from s = 0, and returns that configuration with the start's
-    joint angles as the seed.
+    ``options`` that already fix both the configuration and the seed (a scenario's anchored
+    ones) are returned as they are; otherwise the rule is applied once, from s = 0, and that
+    configuration is returned with the start's joint angles as the seed.
     """
+    base = options if options is not None else IkOptions()
+    if base.configuration is not None and base.seed is not None:
+        return base
     table = arc if arc is not None else arc_length(curve)
     s = np.linspace(0.0, table.length, BRANCH_PROBE_SAMPLES)
-    probe = joint_path(curve, robot, placement, s, arc=table)
-    return IkOptions(
-        configuration=probe.configuration, seed=tuple(float(x) for x in probe.q[0])
+    probe = joint_path(curve, robot, placement, s, arc=table, options=base)
+    return replace(
+        base, configuration=probe.configuration, seed=tuple(float(x) for x in probe.q[0])
     )
 
 
@@ -325,6 +333,7 @@ def feedrate_problem(
     period: float = 1e-3,
     arc: ArcLength | None = None,
     nodes: int = 257,
+    options: IkOptions | None = None,
 ) -> FeedrateProblem:
     """Tabulate the joint path of ``curve`` for ``robot`` at ``placement`` once, for many trials.
 
@@ -342,6 +351,10 @@ def feedrate_problem(
         Arc-length table of ``curve`` (computed if not given).
     nodes : int
         First node count of the table (refined until :data:`TABLE_RTOL` holds).
+    options : IkOptions, optional
+        IK branch choice; pass the scenario's anchored options so that every evaluation of
+        the path picks the same branch and the same 2 pi shift of each joint (without them,
+        :func:`pinned_ik_options` anchors the branch at s = 0).
 
     Returns
     -------
@@ -357,7 +370,7 @@ def feedrate_problem(
     if not (np.isfinite(period) and period > 0):
         raise InvalidInputError(f"period is {period!r}; expected a finite period > 0 (s)")
     arc = arc if arc is not None else arc_length(curve)
-    options = pinned_ik_options(curve, robot, placement, arc)
+    options = pinned_ik_options(curve, robot, placement, arc, options)
     knots = np.asarray(curve.breakpoints, dtype=float)[1:-1]
     s_breaks = np.asarray(arc.s_of_u(knots), dtype=float) if knots.size else np.zeros(0)
 

@@ -37,22 +37,23 @@ from nurbsplan.variable.verify import SampleCheck, WorstRatio, check_law
 
 #: A limit counts as binding when its worst sample ratio reaches this value.
 BINDING_RATIO = 0.98
+#: Caps end at most at this fraction of the velocity-limit curve (near the curve the joint
+#: acceleration and jerk budgets are used up by the speed alone and the spline could not brake).
+CAP_LIMIT_FRACTION = 0.9
 #: Factor on the cap speeds when the LP between them is infeasible.
-CAP_RETRY_FACTOR = 0.7
+CAP_RETRY_FACTOR = 0.85
 #: Attempts at lowering the cap speeds before the plan is declared infeasible.
-CAP_RETRIES = 5
+CAP_RETRIES = 8
+#: Caps closer than this fraction of the path length meet: the plan is a single S-curve peak.
+CAPS_MEET_RTOL = 1e-9
 #: Neighbourhood (in knot spacings) around a failing sample whose margin a repair tightens.
 REPAIR_SPREAD = 2.0
 
 
 def default_segment_planner() -> SegmentPlanner:
     """:func:`nurbsplan.profile.plan_scurve`, imported when first needed."""
-    try:
-        from nurbsplan.profile import plan_scurve
-    except ImportError as exc:  # pragma: no cover - depends on the profile module landing
-        raise InfeasibleError(
-            "nurbsplan.profile.plan_scurve is not available; pass segment_planner="
-        ) from exc
+    from nurbsplan.profile import plan_scurve
+
     return plan_scurve
 
 
@@ -169,9 +170,9 @@ class _Optimiser:
         self.solves = 0
         self.history: list[float] = []
 
-    def run(self, u0: NDArray[np.float64]) -> tuple[SquaredFeedrateSpline | None, NDArray]:
+    def run(self, u0: NDArray[np.float64]) -> SquaredFeedrateSpline | None:
+        """The fastest spline over the trust schedule (None if the first LP is infeasible)."""
         best: SquaredFeedrateSpline | None = None
-        best_u = u0
         u = u0
         for k in range(len(self.options.trust_growth) + 1):
             sol = solve_programme(self.prog, u, self.limits)
@@ -181,12 +182,12 @@ class _Optimiser:
             spline = SquaredFeedrateSpline(self.prog.knots, sol.coefficients)
             self.history.append(spline.duration)
             if best is None or spline.duration < best.duration:
-                best, best_u = spline, u
+                best = spline
             if k == len(self.options.trust_growth):
                 break
             x = spline.x(self.prog.points)
             u = np.minimum(self.prog.hard**2, self.options.trust_growth[k] * x)
-        return best, best_u
+        return best
 
 
 def plan_variable(
@@ -233,18 +234,19 @@ def plan_variable(
     s_grid = _grid(path, opts.grid_points)
     curve = velocity_limit_curve(path.evaluate(s_grid), limits, opts.period)
     hard_fn, cruise_fn = _bounds(limits, opts)
-    cruise_grid = np.minimum.reduce([
-        curve.hard, np.sqrt(opts.margin) * curve.joint_acceleration.min(axis=1),
-        np.cbrt(opts.margin) * curve.joint_jerk.min(axis=1)])
+    joint_cruise = np.minimum(np.sqrt(opts.margin) * curve.joint_acceleration.min(axis=1),
+                              np.cbrt(opts.margin) * curve.joint_jerk.min(axis=1))
+    cap_curve = np.minimum(curve.hard, CAP_LIMIT_FRACTION * joint_cruise)
+    _require_min_feedrate(curve, opts)
     L = path.length
     solves, repairs = 0, 0
     history: list[float] = []
     v_cap = np.inf
-    extra = np.empty(0)
+    last: tuple[VariableFeedrateLaw, SampleCheck] | None = None
     for _attempt in range(CAP_RETRIES + 1):
-        c0 = choose_cap(path, limits, opts, s_grid, cruise_grid, segment, True, v_cap)
-        c1 = choose_cap(path, limits, opts, s_grid, cruise_grid, segment, False, v_cap)
-        if c0.length + c1.length >= L:
+        c0 = choose_cap(path, limits, opts, s_grid, cap_curve, segment, True, v_cap)
+        c1 = choose_cap(path, limits, opts, s_grid, cap_curve, segment, False, v_cap)
+        if c0.length + c1.length >= L * (1.0 - CAPS_MEET_RTOL):
             vp = peak_speed(L, c0.acceleration, c0.jerk, c1.acceleration, c1.jerk)
             d0, law0 = make_cap(segment, vp, c0.acceleration, c0.jerk, True)
             d1, law1 = make_cap(segment, vp, c1.acceleration, c1.jerk, False)
@@ -255,6 +257,7 @@ def plan_variable(
             if check.passed:
                 return _result(law, check, curve, solves, 0, history, t_start,
                                "rest-to-rest S-curve (no interior stretch)")
+            last = (law, check)
             v_cap = vp * CAP_RETRY_FACTOR
             continue
         caps = (c0, c1)
@@ -263,10 +266,10 @@ def plan_variable(
         floor = min(opts.min_feedrate**2, x_a, x_b)
         bp = knot_breakpoints(s_grid, curve.limit, s_a, s_b, opts.knot_time, opts.knot_min,
                               opts.knot_max)
-        prog = build_programme(path, bp, opts.collocation, extra, hard_fn, cruise_fn,
+        prog = build_programme(path, bp, opts.collocation, np.empty(0), hard_fn, cruise_fn,
                                opts.margin, x_a, x_b, floor)
         opt = _Optimiser(prog, limits, opts)
-        spline, u_best = opt.run(np.minimum(prog.cruise, prog.hard) ** 2)
+        spline = opt.run(np.minimum(prog.cruise, prog.hard) ** 2)
         solves += opt.solves
         history.extend(opt.history)
         if spline is None:
@@ -275,19 +278,30 @@ def plan_variable(
         law = _law(caps, spline, L)
         check = check_law(law, path, limits, opts.period, opts.tolerance)
         while not check.passed and repairs < opts.max_repairs:
+            bad_s = check.s[check.violating_samples()]
+            if np.any((bad_s < s_a) | (bad_s > s_b)):
+                break  # a cap fails: slower caps below
             repairs += 1
-            prog, fixed = _repair(prog, check, bp, path, limits, opts, hard_fn, cruise_fn)
-            sol = solve_programme(prog, np.maximum(u_best_at(prog, u_best, spline), floor),
-                                  limits)
+            prog = _repair(prog, check, path, opts, hard_fn, cruise_fn)
+            # cap at the current speed: the repaired LP may only slow down, and sqrt(u) is then
+            # the current sd, so the jerk rows are tight where nothing failed
+            u = np.minimum(prog.hard**2, np.maximum(spline.x(prog.points), floor))
+            sol = solve_programme(prog, u, limits)
             solves += 1
             if sol.coefficients is None:
-                break
+                break  # the fix needs slower caps
             spline = SquaredFeedrateSpline(prog.knots, sol.coefficients)
             history.append(spline.duration)
             law = _law(caps, spline, L)
             check = check_law(law, path, limits, opts.period, opts.tolerance)
         msg = "caps + squared-feedrate spline" + (f", {repairs} repairs" if repairs else "")
-        return _result(law, check, curve, solves, repairs, history, t_start, msg)
+        if check.passed or repairs >= opts.max_repairs:
+            return _result(law, check, curve, solves, repairs, history, t_start, msg)
+        last = (law, check)
+        v_cap = min(c0.speed, c1.speed) * CAP_RETRY_FACTOR
+    if last is not None:
+        return _result(last[0], last[1], curve, solves, repairs, history, t_start,
+                       f"gave up after {CAP_RETRIES} lower cap speeds")
     raise InfeasibleError(
         "no plan found: the linear programme between the caps stays infeasible after "
         f"{CAP_RETRIES} lower cap speeds (last cap speed {v_cap * 1e3:.4g} mm/s); the smallest "
@@ -297,32 +311,50 @@ def plan_variable(
     )
 
 
-def u_best_at(prog: Programme, u_old: NDArray, spline: SquaredFeedrateSpline) -> NDArray:
-    """The trust cap for a repaired programme: the current spline's x with the last growth."""
-    return np.minimum(prog.hard**2, np.maximum(spline.x(prog.points), 0.0) * 1.0)
+def _require_min_feedrate(curve: VelocityLimitCurve, opts: VariableOptions) -> None:
+    """Raise if a speed bound that holds whatever sdd, sddd are falls below ``min_feedrate``
+    inside the path: no plan can pass there without (nearly) stopping."""
+    hard = curve.hard
+    inside = np.arange(hard.size)[1:-1]
+    if inside.size == 0:
+        return
+    k = int(inside[np.argmin(hard[inside])])
+    if hard[k] < opts.min_feedrate:
+        name, joint = curve.binding(k)
+        which = name if joint is None else f"{name} of joint {joint + 1}"
+        raise InfeasibleError(
+            f"the velocity-limit curve drops to {hard[k] * 1e3:.4g} mm/s at s = "
+            f"{curve.s[k] * 1e3:.4g} mm ({which}); expected at least min_feedrate = "
+            f"{opts.min_feedrate * 1e3:.4g} mm/s"
+        )
 
 
 def _repair(
-    prog: Programme, check: SampleCheck, bp: NDArray, path: PathFunction,
-    limits: VariableLimits, opts: VariableOptions, hard_fn: BoundFunction,
-    cruise_fn: BoundFunction,
-) -> tuple[Programme, int]:
-    """Add the failing samples as constraint points and tighten the margin around them."""
+    prog: Programme, check: SampleCheck, path: PathFunction, opts: VariableOptions,
+    hard_fn: BoundFunction, cruise_fn: BoundFunction,
+) -> Programme:
+    """Add the failing samples as constraint points and tighten the margin around them.
+
+    Within ``REPAIR_SPREAD`` knot spacings of a failing sample whose worst ratio is ``r``, the
+    margin becomes ``margin / r`` (times 0.999); overlapping neighbourhoods take the largest
+    ``r``, they do not compound.
+    """
     bad = check.violating_samples()
     s_bad = check.s[bad]
     worst = np.ones(bad.size)
     for arr in check.ratios.values():
         r = arr if arr.ndim == 1 else arr.max(axis=1)
         worst = np.maximum(worst, r[bad])
-    extra = np.unique(np.concatenate([prog.points, s_bad]))
-    new = build_programme(path, bp, opts.collocation, extra, hard_fn, cruise_fn, opts.margin,
-                          prog.x_start, prog.x_end, prog.x_floor)
+    bp = np.unique(prog.knots)
+    new = build_programme(path, bp, opts.collocation, np.concatenate([prog.points, s_bad]),
+                          hard_fn, cruise_fn, opts.margin, prog.x_start, prog.x_end,
+                          prog.x_floor)
     margin = np.interp(new.points, prog.points, prog.margin)
     spread = REPAIR_SPREAD * opts.knot_max
-    for sb, r in zip(s_bad, worst, strict=True):
-        near = np.abs(new.points - sb) <= spread
-        margin[near] = np.minimum(margin[near], margin[near] / r * 0.999)
-    return replace(new, margin=margin), int(bad.size)
+    near = np.abs(new.points[:, None] - s_bad[None, :]) <= spread
+    r_near = np.max(np.where(near, worst[None, :], 1.0), axis=1)
+    tightened = np.where(r_near > 1.0, margin / r_near * 0.999, margin)
+    return replace(new, margin=np.minimum(margin, tightened))
 
 
 def _result(
