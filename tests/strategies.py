@@ -274,7 +274,9 @@ def impossible_scenarios(draw: st.DrawFn) -> tuple[str, Scenario]:
       rest jerk J_m q'(0) alone breaks them, whatever the feedrate).
     """
     kind = draw(st.sampled_from(IMPOSSIBLE_KINDS))
-    curve = draw(small_curves(max_points=8, size=(0.005, 0.03)))
+    # tame curves for "infeasible", whose point is the planners' infeasibility verdict
+    tame = True if kind == "infeasible" else None
+    curve = draw(small_curves(max_points=8, size=(0.005, 0.03), tame=tame))
     start = curve.evaluate(np.array([curve.domain[0]]))[0]
     robot = kr16_2()
     frame = np.eye(4)

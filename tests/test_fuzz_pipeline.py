@@ -232,10 +232,10 @@ def reference_check(
             f"quantity {k + 1}: naive finite-difference ratio {np.max(ratio):.9g} at stencil "
             f"{int(np.argmax(np.max(ratio, axis=1)))} of {n} samples"
         )
-        # the library's finite-difference ratio (stencils ending at samples 0 .. n-1) is the
-        # same number computed another way: equal to the stencil's round-off, 2^m eps |q| / T^m
-        # for the m-th difference (the two codes round differently)
-        inside = np.max(ratio[:n], axis=0)
+        # the library's finite-difference ratio (check_limits, robot at rest before and
+        # after) is the same number computed another way: equal to the stencil's round-off,
+        # 2^m eps |q| / T^m for the m-th difference (the two codes round differently)
+        inside = np.max(ratio, axis=0)
         reported = plan.report.finite_difference_ratio[k + 1]
         order = k + 1
         roundoff = 2.0**order * np.finfo(float).eps * np.max(np.abs(q), axis=0) / period**order
@@ -379,7 +379,11 @@ def _fail_loudly(kind: str, run: object, scenario: Scenario) -> None:
     except NurbsplanError as error:
         message = str(error)
         event(f"{kind}: {type(error).__name__}")
-        assert isinstance(error, EXPECTED_ERRORS[kind]), f"{kind}: {type(error).__name__}: {error}"
+        # an infeasible scenario is reachable: the reachable scenarios' allowed errors apply
+        allowed = kind == "infeasible" and _allowed_on_reachable(error, scenario)
+        assert allowed or isinstance(error, EXPECTED_ERRORS[kind]), (
+            f"{kind}: {type(error).__name__}: {error}"
+        )
         assert message and "nan" not in message.lower().split()
         if kind in ("unreachable", "shoulder", "wrist", "joint_range"):
             assert "sample" in message  # it says where
