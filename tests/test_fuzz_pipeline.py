@@ -486,16 +486,20 @@ def test_regression_taylor_joints_are_the_ik_of_the_commanded_points() -> None:
     assert_allclose(position, commanded, rtol=0, atol=IK_ROUNDTRIP_ATOL)
 
 
-@pytest.mark.xfail(
-    reason="VariableFeedrateLaw.evaluate(scalar) returns shape (1,); fixed in branch "
-    "'variable' (shape-preserving evaluate), not yet in main", strict=False,
-)
 def test_regression_taylor_interpolator_takes_the_variable_law() -> None:
     """Found by test_every_variable_plan_passes_the_reference_check: with the Taylor
     interpolator, ``verify_law`` crashed with TypeError ("only 0-dimensional arrays can be
-    converted to Python scalars") on every feasible variable plan: interpolate_taylor calls
-    ``float(law.evaluate(law.duration).s)``."""
+    converted to Python scalars") on every feasible variable plan (interpolate_taylor calls
+    ``float(law.evaluate(law.duration).s)``); fixed in branch 'variable' (shape-preserving
+    evaluate). What remains is loud, not a crash: the plan is made on the exact path, and the
+    Taylor samples' snap to u_max on the last sample can break the jerk limit there
+    (docs/reliability.md, "Findings")."""
     scenario = replace(small_scenario(), interpolator="taylor")
-    outcome = plan_variable_feedrate(scenario)
+    try:
+        outcome = plan_variable_feedrate(scenario)
+    except InfeasibleError as error:
+        assert "failed the independent sample check" in str(error)
+        return
     assert outcome.plan is not None
     assert outcome.plan.cartesian.method.startswith("taylor")
+    reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)

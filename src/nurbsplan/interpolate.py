@@ -48,6 +48,13 @@ TAYLOR_FIXED_POINT_ULP = 4.0
 TAYLOR_BLOCK = 1024
 TAYLOR_MAX_SWEEPS = 60
 
+#: Largest sample grid any trajectory may have: 2**22 samples (70 min at 1 kHz; one (N, 6)
+#: float array is 200 MB). A longer motion is refused with a clear error instead of
+#: exhausting memory: a tiny limit (1e-300 mm/s^2) or sample time once made numpy raise
+#: "Maximum allowed size exceeded" through the CLI (test_adversarial.py,
+#: test_motion_needing_too_many_samples_is_a_clear_error).
+MAX_SAMPLES = 1 << 22
+
 
 class FeedrateLaw(Protocol):
     """A feedrate law: duration (s) and the kinematic state at any array of times."""
@@ -137,8 +144,19 @@ def sample_times(duration: float, period: float) -> FloatArray:
     D = float(duration)
     if not (math.isfinite(D) and D >= 0.0):
         raise InvalidInputError(f"duration = {D!r} s; expected a finite value >= 0")
+    check_sample_count(D / T + 1.0, D, T)  # before ceil: D / T may be inf
     steps = math.ceil(D / T - SAMPLE_GRID_RTOL) if D > 0.0 else 0
     return np.arange(max(steps, 0) + 1, dtype=float) * T
+
+
+def check_sample_count(n: float, duration: float, period: float) -> None:
+    """Raise :class:`InvalidInputError` when a grid of ``n`` samples exceeds :data:`MAX_SAMPLES`."""
+    if not n <= MAX_SAMPLES:
+        raise InvalidInputError(
+            f"the motion takes {duration:.6g} s, {n:.6g} samples of {period:.6g} s; expected at "
+            f"most {MAX_SAMPLES} samples (raise the lower feedrate bound, the limits or the "
+            "sample time)"
+        )
 
 
 def _curve_derivatives(curve: NurbsCurve, u: FloatArray, order: int) -> list[FloatArray]:

@@ -153,6 +153,8 @@ def load_job(path: str | Path) -> JobSpec:
         out of range; the message names the file, the field, the value and the expectation.
     """
     path = Path(path)
+    if path.is_dir():
+        raise InvalidInputError(f"{path}: is a folder; expected a job file")
     if not path.is_file():
         raise InvalidInputError(f"{path}: no such job file")
     size = path.stat().st_size
@@ -170,6 +172,8 @@ def load_job(path: str | Path) -> JobSpec:
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
         kind = "JSON" if path.suffix.lower() == ".json" else "TOML"
         raise InvalidInputError(f"{path}: malformed {kind}: {exc}") from None
+    except RecursionError:  # "[[[[..." nested deeper than the parser's stack
+        raise InvalidInputError(f"{path}: malformed job file: nested too deeply") from None
     if not isinstance(data, dict):
         raise InvalidInputError(f"{path}: expected a table at the top level")
     return parse_job(data, str(path), path.parent)
@@ -293,6 +297,8 @@ def load_limits_file(path: str | Path) -> dict[str, np.ndarray]:
     Returns the given limits in SI (rad, rad/s, ...), keyed like :class:`JointLimits` fields.
     """
     path = Path(path)
+    if path.is_dir():
+        raise InvalidInputError(f"{path}: is a folder; expected a limits file")
     if not path.is_file():
         raise InvalidInputError(f"{path}: no such limits file")
     if path.stat().st_size > MAX_JOB_FILE_BYTES:
@@ -301,6 +307,8 @@ def load_limits_file(path: str | Path) -> dict[str, np.ndarray]:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise InvalidInputError(f"{path}: malformed TOML: {exc}") from None
+    except RecursionError:
+        raise InvalidInputError(f"{path}: malformed TOML: nested too deeply") from None
     t = Table(data, str(path))
     fields = {
         "lower": _opt_vec(t, "lower_deg", DEG, positive=False),

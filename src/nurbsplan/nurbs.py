@@ -33,6 +33,12 @@ FloatArray = NDArray[np.float64]
 #: (numerically) zero length and is rejected. 1e-12 m = 1e-9 mm, the library's accuracy.
 MIN_EXTENT_M = 1e-12
 
+#: Largest accepted |coordinate| of a control point (m): 1000 km, beyond any machine. It keeps
+#: every squared distance and derivative of a valid curve far from overflow; control points at
+#: 1e300 mm once made the arc-length quadrature loop on inf - inf = nan until memory ran out
+#: (tests/test_adversarial.py, test_huge_coordinates_are_a_clear_error).
+MAX_COORDINATE_M = 1e6
+
 #: Parameters outside the domain by at most this fraction of the domain width are clamped
 #: onto it (round-off from callers' arithmetic); anything further out is an error.
 DOMAIN_RTOL = 1e-12
@@ -307,6 +313,13 @@ def _check_control_points(value: object, degree: int) -> FloatArray:
             f"{degree + 1}"
         )
     _check_finite(points, "control_points")
+    big = np.abs(points) > MAX_COORDINATE_M
+    if np.any(big):
+        index = tuple(int(i) for i in np.argwhere(big)[0])
+        raise InvalidInputError(
+            f"control_points[{index[0]}, {index[1]}] is {float(points[index])!r} m; expected "
+            f"|coordinate| <= {MAX_COORDINATE_M:g} m"
+        )
     if points.shape[1] == 2:
         points = np.column_stack([points, np.zeros(len(points))])
     return points

@@ -128,6 +128,29 @@ def compute(job: JobSpec, progress: Progress = _quiet) -> RunResult:
     return result
 
 
+def require_a_plan(result: RunResult) -> None:
+    """Raise :class:`~nurbsplan.errors.InfeasibleError` when no planner found a plan.
+
+    A job whose limits admit no plan is an error of the job (issue 8: one line, exit code 2,
+    nothing written), not a report of nothing; the message carries each planner's verdict.
+    """
+    if result.plans():
+        return
+    from nurbsplan.errors import InfeasibleError
+
+    verdicts = []
+    if result.constant is not None:
+        verdicts.append(f"constant feedrate: {result.constant.result.message}")
+        aware = result.constant.joint_aware
+        if aware is not None:
+            verdicts.append(f"joint-aware (F, A_m, J_m): {aware.message}")
+    if result.variable is not None:
+        verdicts.append(f"variable feedrate: {result.variable.result.message}")
+    raise InfeasibleError(
+        f"{result.job.source}: no plan satisfies the limits; " + "; ".join(verdicts)
+    )
+
+
 def _lower_bound(scenario: Scenario) -> tuple[Any, str | None]:
     from nurbsplan.errors import NurbsplanError
     from nurbsplan.variable.lower_bound import toppra_lower_bound

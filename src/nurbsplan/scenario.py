@@ -25,6 +25,10 @@ from nurbsplan.robot.model import JointLimits, RobotModel, kr16_2, load_robot
 from nurbsplan.robot.opw import OpwParameters
 from nurbsplan.robot.placement import Placement
 
+#: Largest URDF file accepted (bytes): a 6-axis robot's URDF is tens of kilobytes, meshes
+#: are separate files.
+MAX_URDF_BYTES = 16 << 20
+
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
@@ -94,7 +98,10 @@ def _curve(job: JobSpec) -> NurbsCurve:
     spec = job.path
     if spec.inline is not None:
         d = spec.inline
-        return NurbsCurve(d["degree"], d["knots"], d["control_points"], d["weights"])
+        try:
+            return NurbsCurve(d["degree"], d["knots"], d["control_points"], d["weights"])
+        except InvalidInputError as exc:  # name the file and the table the curve came from
+            raise InvalidInputError(f"{job.source}: path: {exc}") from None
     if spec.file is not None:
         return load_curve(spec.file, spec.spline)
     return builtin_curve(spec.builtin or "star")
@@ -111,9 +118,26 @@ def robot_from_job(job: JobSpec) -> RobotModel:
     if spec.urdf is not None and spec.opw is not None:
         if not spec.urdf.is_file():
             raise InvalidInputError(f"{job.source}: robot.urdf: no such file {spec.urdf}")
+        size = spec.urdf.stat().st_size
+        if size > MAX_URDF_BYTES:
+            raise InvalidInputError(
+                f"{job.source}: robot.urdf: {spec.urdf} has {size} bytes; expected at most "
+                f"{MAX_URDF_BYTES}"
+            )
         # Position and velocity limits default to the URDF's own <limit> tags; acceleration
         # and jerk are not in a URDF, so the job must give them (checked in nurbsplan.jobs).
-        model = pin.buildModelFromUrdf(str(spec.urdf))
+        try:
+            model = pin.buildModelFromUrdf(str(spec.urdf))
+        except (RuntimeError, ValueError) as exc:
+            detail = " ".join(str(exc).split())[:200]
+            raise InvalidInputError(
+                f"{job.source}: robot.urdf: {spec.urdf} cannot be read as a URDF ({detail})"
+            ) from None
+        if model.nq != 6:
+            raise InvalidInputError(
+                f"{job.source}: robot.urdf: {spec.urdf} has {model.nq} joint coordinates; "
+                "expected 6 revolute joints"
+            )
         limits = {
             "lower": model.lowerPositionLimit[:6],
             "upper": model.upperPositionLimit[:6],

@@ -72,7 +72,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_ERROR
     try:
-        return int(args._run(args))
+        return _run_quietly(args)
     except BrokenPipeError:
         # The reader of our stdout went away (``nurbsplan ... | head``): not an error of ours.
         _silence_stdout()
@@ -85,6 +85,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"nurbsplan {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _run_quietly(args: argparse.Namespace) -> int:
+    """Run the command without numpy's floating-point warnings on stderr.
+
+    The library checks its results for NaN and inf and raises a clear error; the warnings that
+    come before it ("invalid value encountered in divide", several lines each) would break the
+    one-line error contract. ``--debug`` shows them.
+    """
+    if getattr(args, "debug", False):
+        return int(args._run(args))
+    import warnings
+
+    import numpy as np
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return int(args._run(args))
 
 
 def _silence_stdout() -> None:

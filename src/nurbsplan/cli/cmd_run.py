@@ -18,11 +18,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from nurbsplan.runner import compute, write_outputs
+    from nurbsplan.runner import compute, require_a_plan, write_outputs
 
     job = load_job(args.job)
     progress = progress_printer(args)
     result = compute(job, progress)
+    require_a_plan(result)
     out = args.output if args.output != "nurbsplan-out" else str(Path("nurbsplan-out"))
     data, paths = write_outputs(result, out)
     print_result(args, data, paths)

@@ -35,6 +35,9 @@ FIELDS = ("degree", "knots", "weights", "control_points_mm")
 #: Optional fields.
 OPTIONAL_FIELDS = ("description",)
 
+#: Largest curve file accepted (bytes): 64 MB holds about a million control points.
+MAX_CURVE_FILE_BYTES = 64 << 20
+
 #: File suffixes and the format each selects.
 FORMATS = {".toml": "toml", ".json": "json"}
 
@@ -51,8 +54,15 @@ def read_curve_file(path: str | os.PathLike[str]) -> NurbsCurve:
     """
     path = Path(path)
     fmt = _format_of(path)
+    if path.is_dir():
+        raise InvalidInputError(f"{path}: is a folder; expected a curve file")
     if not path.is_file():
         raise InvalidInputError(f"{path}: no such file")
+    size = path.stat().st_size
+    if size > MAX_CURVE_FILE_BYTES:
+        raise InvalidInputError(
+            f"{path}: the file has {size} bytes; expected at most {MAX_CURVE_FILE_BYTES}"
+        )
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -124,6 +134,10 @@ def curve_from_text(text: str, fmt: str, source: str = "<text>") -> NurbsCurve:
             raise InvalidInputError(f"format = {fmt!r}; expected 'toml' or 'json'")
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
         raise InvalidInputError(f"{source}: not valid {fmt.upper()} ({exc})") from None
+    except RecursionError:  # "[[[[..." nested deeper than the parser's stack
+        raise InvalidInputError(
+            f"{source}: not valid {fmt.upper()} (nested too deeply); expected a flat table"
+        ) from None
     if not isinstance(data, dict):
         raise InvalidInputError(f"{source}: expected a table of fields, got {type(data).__name__}")
     missing = [name for name in FIELDS if name not in data]

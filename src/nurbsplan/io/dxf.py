@@ -37,6 +37,10 @@ MM_PER_INSUNIT: dict[int, float] = {
 }
 
 
+#: Largest DXF file accepted (bytes): drawings of whole parts reach tens of megabytes.
+MAX_DXF_BYTES = 256 << 20
+
+
 def read_dxf(path: str | os.PathLike[str], spline: int | str | None = None) -> NurbsCurve:
     """Read one SPLINE entity of the model space of a DXF file as a curve in metres.
 
@@ -101,9 +105,16 @@ def write_dxf(curve: NurbsCurve, path: str | os.PathLike[str]) -> Path:
 
 
 def _read(path: Path) -> Any:
+    if path.is_dir():
+        raise InvalidInputError(f"{path}: is a folder; expected a DXF file")
     if not path.is_file():
         raise InvalidInputError(f"{path}: no such file")
-    if path.stat().st_size == 0:
+    size = path.stat().st_size
+    if size > MAX_DXF_BYTES:
+        raise InvalidInputError(
+            f"{path}: the file has {size} bytes; expected at most {MAX_DXF_BYTES}"
+        )
+    if size == 0:
         raise InvalidInputError(f"{path}: the file is empty; expected a DXF drawing")
     import ezdxf
 

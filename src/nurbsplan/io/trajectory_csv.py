@@ -39,11 +39,15 @@ def format_columns(columns: Mapping[str, np.ndarray]) -> str:
 def read_columns(path: str | Path) -> dict[str, np.ndarray]:
     """Read a numeric CSV with a header line into ``name -> (n,) array``."""
     path = Path(path)
+    if path.is_dir():
+        raise InvalidInputError(f"{path}: is a folder; expected a trajectory file")
     if not path.is_file():
         raise InvalidInputError(f"{path}: no such trajectory file")
     size = path.stat().st_size
     if size > MAX_CSV_BYTES:
-        raise InvalidInputError(f"{path}: the file has {size} bytes; expected at most {MAX_CSV_BYTES}")
+        raise InvalidInputError(
+            f"{path}: the file has {size} bytes; expected at most {MAX_CSV_BYTES}"
+        )
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
@@ -71,7 +75,8 @@ def read_columns(path: str | Path) -> dict[str, np.ndarray]:
                 ) from None
             if not math.isfinite(value):
                 raise InvalidInputError(
-                    f"{path}: row {r}, column {header[c]!r} = {item.strip()!r}: expected a finite number"
+                    f"{path}: row {r}, column {header[c]!r} = {item.strip()!r}: expected a "
+                    "finite number"
                 )
             data[r - 2, c] = value
     return {name: data[:, c] for c, name in enumerate(header)}

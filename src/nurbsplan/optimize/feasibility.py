@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from nurbsplan.arclength import ArcLength, arc_length
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.interpolate import check_sample_count
 from nurbsplan.limits import QUANTITIES as LIMIT_QUANTITIES
 from nurbsplan.limits import check_limits
 from nurbsplan.nurbs import NurbsCurve
@@ -158,6 +159,7 @@ GRID_RTOL = 1e-9
 
 def grid_times(duration: float, period: float) -> Array:
     """The 1 kHz grid ``t_k = k T``, ``k = 0 .. ceil(duration / T) - 1 + 1`` (s), shape (N,)."""
+    check_sample_count(duration / period + 1.0, duration, period)  # before ceil: may be inf
     n = int(np.ceil(duration / period - GRID_RTOL)) + 1
     return np.arange(n, dtype=float) * float(period)
 

@@ -202,6 +202,14 @@ def curve_derivatives_s(curve: NurbsCurve, u: ArrayLike, order: int = 3) -> list
     g2 = 2.0 * (np.einsum("ni,ni->n", c2, c2) + np.einsum("ni,ni->n", c1, c3))
     g3 = 2.0 * (3.0 * np.einsum("ni,ni->n", c2, c3) + np.einsum("ni,ni->n", c1, c4))
     sig = np.linalg.norm(c1, axis=1)
+    stalled = np.flatnonzero(~(sig > 0.0))
+    if stalled.size:
+        k = int(stalled[0])
+        raise InvalidInputError(
+            f"the curve's parameter speed |C'(u)| is {float(sig[k])!r} at u = {float(np.ravel(u)[k])!r}"
+            " (coincident control points?); expected a regular curve (|C'(u)| > 0) for "
+            "arc-length derivatives"
+        )
     sig1 = g1 / (2.0 * sig)
     sig2 = (g2 - 2.0 * sig1**2) / (2.0 * sig)
     sig3 = (g3 - 6.0 * sig1 * sig2) / (2.0 * sig)
