@@ -301,8 +301,11 @@ def load_limits_file(path: str | Path) -> dict[str, np.ndarray]:
         raise InvalidInputError(f"{path}: is a folder; expected a limits file")
     if not path.is_file():
         raise InvalidInputError(f"{path}: no such limits file")
-    if path.stat().st_size > MAX_JOB_FILE_BYTES:
-        raise InvalidInputError(f"{path}: larger than {MAX_JOB_FILE_BYTES} bytes")
+    size = path.stat().st_size
+    if size > MAX_JOB_FILE_BYTES:
+        raise InvalidInputError(
+            f"{path}: the file has {size} bytes; expected at most {MAX_JOB_FILE_BYTES}"
+        )
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:

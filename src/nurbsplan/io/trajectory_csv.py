@@ -52,7 +52,13 @@ def read_columns(path: str | Path) -> dict[str, np.ndarray]:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise InvalidInputError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    rows = list(csv.reader(io.StringIO(text)))
+    reader = csv.reader(io.StringIO(text))
+    try:
+        rows = list(reader)
+    except csv.Error as exc:  # e.g. a field beyond the csv module's 128 KiB limit
+        raise InvalidInputError(
+            f"{path}: row {reader.line_num}: not a CSV file ({exc})"
+        ) from None
     rows = [row for row in rows if row and not (len(row) == 1 and not row[0].strip())]
     if not rows:
         raise InvalidInputError(f"{path}: empty file; expected a header line and rows")
