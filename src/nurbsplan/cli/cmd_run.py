@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from nurbsplan.cli.common import add_output_arguments, print_result, progress_printer
+from nurbsplan.errors import NurbsplanError
 from nurbsplan.jobs import load_job
 
 NAME = "run"
@@ -22,8 +23,13 @@ def run(args: argparse.Namespace) -> int:
 
     job = load_job(args.job)
     progress = progress_printer(args)
-    result = compute(job, progress)
-    require_a_plan(result)
+    try:
+        result = compute(job, progress)
+        require_a_plan(result)
+    except NurbsplanError as exc:  # name the job file (issue 8): "job.toml: the pose at ..."
+        if str(exc).startswith(job.source):
+            raise
+        raise type(exc)(f"{job.source}: {exc}") from None
     out = args.output if args.output != "nurbsplan-out" else str(Path("nurbsplan-out"))
     data, paths = write_outputs(result, out)
     print_result(args, data, paths)

@@ -46,6 +46,7 @@ class Table:
     source: str
     path: str = ""
     _used: set[str] = field(default_factory=set)
+    _asked: set[str] = field(default_factory=set)
 
     # -- helpers -----------------------------------------------------------------------------
     def where(self, key: str) -> str:
@@ -58,7 +59,9 @@ class Table:
         return InvalidInputError(f"{self.where(key)} = {_show(value)}: expected {expected}")
 
     def has(self, key: str) -> bool:
-        """Whether ``key`` is present."""
+        """Whether ``key`` is present (an optional field asked about: named in the hint for
+        an unknown one, but not accepted unless it is read)."""
+        self._asked.add(key)
         return key in self.data
 
     def raw(self, key: str, default: Any = _MISSING) -> Any:
@@ -185,7 +188,7 @@ class Table:
         if not unknown:
             return
         key = unknown[0]
-        known = sorted(self._used)
+        known = sorted(self._used | self._asked)
         hint = difflib.get_close_matches(key, known, n=1)
         expected = f"did you mean {hint[0]!r}?" if hint else "one of " + ", ".join(known)
         dotted = f"{self.path}.{key}" if self.path else key

@@ -111,8 +111,8 @@ def read_joint_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, dict[str, 
     if np.any(steps <= 0):
         bad = int(np.argmax(steps <= 0))
         raise InvalidInputError(
-            f"{path}: row {bad + 3}, column 't_s' = {t[bad + 1]!r}: expected times increasing"
-            f" (previous row has {t[bad]!r})"
+            f"{path}: row {bad + 3}, column 't_s' = {float(t[bad + 1])!r}: expected times "
+            f"increasing (previous row has {float(t[bad])!r})"
         )
     q = np.radians(np.column_stack([columns[name] for name in JOINT_COLUMNS]))
     return t, q, columns
