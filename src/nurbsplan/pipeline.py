@@ -42,7 +42,7 @@ from nurbsplan.optimize import (
     optimal_feedrate_and_limits,
 )
 from nurbsplan.profile import plan_scurve
-from nurbsplan.robot.joint_path import JointTrajectory, joint_path, trajectory_from_path
+from nurbsplan.robot.joint_path import JointTrajectory, joint_trajectory
 from nurbsplan.scenario import Scenario, anchored
 from nurbsplan.variable import (
     PathFunction,
@@ -131,14 +131,14 @@ def verify_law(
         cartesian = interpolate(scenario.curve, law, scenario.period)
     else:
         cartesian = interpolate_exact(scenario.curve, law, scenario.period, arc=scenario.arc)
-    path = joint_path(
-        scenario.curve, scenario.robot, scenario.placement, cartesian.s, arc=scenario.arc,
-        options=scenario.ik,
-    )
-    joints = trajectory_from_path(
-        path, cartesian.t, cartesian.u, cartesian.sd, cartesian.sdd, cartesian.sddd,
-        cartesian.period,
-    )
+    # IK of the commanded points C(u_k), the interpolator's u (for the Taylor interpolator it
+    # drifts from u(s(t_k)); solving at s(t_k) instead checked a trajectory nobody commands:
+    # test_fuzz_pipeline.py::test_regression_taylor_joints_are_the_ik_of_the_commanded_points)
+    if scenario.ik is None or scenario.ik.configuration is None or scenario.ik.seed is None:
+        scenario = anchored(scenario)
+    options = scenario.ik
+    joints = joint_trajectory(cartesian, scenario.robot, scenario.placement, scenario.curve,
+                              options=options)
     report = check_limits(joints, scenario.limits)
     path_limits = {
         "feedrate": scenario.feedrate_max,
