@@ -114,6 +114,16 @@ class VerifiedPlan:
         )
 
 
+def _with_anchor(scenario: Scenario) -> Scenario:
+    """The scenario with its IK branch anchored at s = 0 (``scenario_from_job`` does this; a
+    scenario built by hand may not have it). Every evaluation of the path must start from the
+    same branch and the same 2 pi shifts (docs/product.md)."""
+    ik = scenario.ik
+    if ik is None or ik.configuration is None or ik.seed is None:
+        return anchored(scenario)
+    return scenario
+
+
 def verify_law(
     scenario: Scenario,
     law: Any,
@@ -134,8 +144,7 @@ def verify_law(
     # IK of the commanded points C(u_k), the interpolator's u (for the Taylor interpolator it
     # drifts from u(s(t_k)); solving at s(t_k) instead checked a trajectory nobody commands:
     # test_fuzz_pipeline.py::test_regression_taylor_joints_are_the_ik_of_the_commanded_points)
-    if scenario.ik is None or scenario.ik.configuration is None or scenario.ik.seed is None:
-        scenario = anchored(scenario)
+    scenario = _with_anchor(scenario)
     options = scenario.ik
     joints = joint_trajectory(cartesian, scenario.robot, scenario.placement, scenario.curve,
                               options=options)
@@ -187,6 +196,7 @@ def plan_constant(
         than returned).
     """
     start = time.perf_counter()
+    scenario = _with_anchor(scenario)
     upper = min(feedrate_bounds[1], scenario.feedrate_max)
     bounds = (min(feedrate_bounds[0], 0.5 * upper), upper)
     problem = feedrate_problem(
@@ -229,8 +239,7 @@ def _require(plan: VerifiedPlan) -> VerifiedPlan:
 def joint_path_function(scenario: Scenario) -> PathFunction:
     """The scenario's joint path as a :class:`~nurbsplan.variable.PathFunction` (exact IK on
     the scenario's anchored IK branch, :func:`nurbsplan.variable.robot_path.robot_path`)."""
-    if scenario.ik is None or scenario.ik.configuration is None or scenario.ik.seed is None:
-        scenario = anchored(scenario)
+    scenario = _with_anchor(scenario)
     assert scenario.ik is not None  # anchored() sets it
     return robot_path(scenario.curve, scenario.robot, scenario.placement, scenario.arc,
                       scenario.ik)

@@ -35,7 +35,7 @@ from math import comb
 import numpy as np
 from numpy.typing import NDArray
 
-from nurbsplan.optimize.path_table import JointPathTable
+from nurbsplan.optimize.path_table import BREAK_JUMP_RTOL, JointPathTable
 from nurbsplan.profile import SCurveProfile
 from nurbsplan.robot.model import JointLimits
 
@@ -178,7 +178,32 @@ def cruise_bounds(table: JointPathTable, limits: JointLimits) -> CruiseBounds:
         # per unit s: the k-th tau-derivative divided by h^k (q1 = p5, q2 = p5'/h, ...)
         m = np.maximum(_abs_bound(d7[k]) / h**k, _abs_bound(d5[k - 1]) / h ** (k - 1))
         derivative[k - 1] = np.max(m / scale[k - 1], axis=1)
+    # The bound argument needs q in C^2 across a stencil. At a C1 knot (q'' jumps) or a corner
+    # (q' jumps) the table keeps the jump (path_table.BREAK_JUMP_RTOL), and a stencil across it
+    # sees a difference quotient the piecewise bounds do not cover: always check there.
+    kink = _kinks(c7, table.width)
+    derivative[:, kink] = np.inf
     return CruiseBounds(position, derivative, table.left, table.left + table.width)
+
+
+def _kinks(c7: Array, width: Array) -> NDArray[np.bool_]:
+    """Intervals next to a node where the pieces' q, q1 or q2 differ beyond round-off."""
+    m = c7.shape[1]
+    kink = np.zeros(m, dtype=bool)
+    if m < 2:
+        return kink
+    j = np.arange(c7.shape[0], dtype=float)
+    for k in range(3):
+        # k-th tau-derivative at tau = 1 (left piece) and at tau = 0 (right piece), per unit s
+        factor = np.array([comb(int(i), k) * np.prod(np.arange(1, k + 1)) if i >= k else 0.0
+                           for i in j])
+        end = np.tensordot(factor, c7[:, :-1], axes=(0, 0)) / width[:-1, None] ** k
+        start = c7[k, 1:] * float(np.prod(np.arange(1, k + 1))) / width[1:, None] ** k
+        scale = max(float(np.max(np.abs(end))), float(np.max(np.abs(start))), 1e-300)
+        jump = np.any(np.abs(end - start) > BREAK_JUMP_RTOL * scale, axis=1)
+        kink[:-1] |= jump
+        kink[1:] |= jump
+    return kink
 
 
 def _ranges_to_index(lo: IndexArray, hi: IndexArray, start: int, stop: int) -> IndexArray:

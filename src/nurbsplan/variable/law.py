@@ -196,12 +196,16 @@ class VariableFeedrateLaw:
         starts = np.array([p.start_time for p in self.pieces])
         which = np.searchsorted(starts, tt, side="right") - 1
         inside = (tt >= 0.0) & (tt <= self.duration)
+        ends = [p.start_s for p in self.pieces[1:]] + [self.length]
         for k, piece in enumerate(self.pieces):
             sel = inside & (which == k)
             if not np.any(sel):
                 continue
             st = piece.law.evaluate(tt[sel] - piece.start_time)
-            s[sel] = piece.start_s + np.asarray(st.s, dtype=float)
+            # each piece stays within its own stretch of path: round-off of its end must not
+            # carry s past the next piece's start (s would then decrease by an ulp)
+            s[sel] = np.clip(piece.start_s + np.asarray(st.s, dtype=float), piece.start_s,
+                             max(piece.start_s, ends[k]))
             v[sel] = st.v
             a[sel] = st.a
             j[sel] = st.j
