@@ -343,3 +343,19 @@ def test_random_curves_match_the_extended_reference(seed: int) -> None:
     assert abs(arc.length - float(length)) <= ARC_LENGTH_RTOL * float(length)
     assert_allclose(arc.s_of_u(u), reference.astype(float), rtol=0,
                     atol=ARC_LENGTH_RTOL * float(length))
+
+
+def test_regression_unresolvable_speed_is_a_clear_error_not_a_hang() -> None:
+    # Found by the adversarial tests: weights spanning 1e24 made the refinement double its
+    # pieces at every level (a hang); the piece budget turns it into a clear error.
+    import time
+
+    from nurbsplan.errors import InvalidInputError
+    from nurbsplan.nurbs import NurbsCurve
+
+    points = np.array([[0, 0, 0], [0.01, 0.02, 0], [0.03, -0.01, 0], [0.05, 0, 0]])
+    curve = NurbsCurve(3, [0, 0, 0, 0, 1, 1, 1, 1], points, [1, 1e-12, 1e12, 1])
+    start = time.perf_counter()
+    with pytest.raises(InvalidInputError, match="still unresolved"):
+        arc_length(curve)
+    assert time.perf_counter() - start < 30.0

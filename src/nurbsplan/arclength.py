@@ -73,6 +73,12 @@ NOISE_ULPS = 2.0
 #: Bisection levels allowed per knot span (2**-40 of a span is below double resolution).
 MAX_LEVELS = 40
 
+#: Most pieces the table may still be refining at once. Pieces double per level, so without a
+#: budget a curve whose speed cannot be resolved (weights spanning 1e24, found by the
+#: adversarial tests) would hang long before MAX_LEVELS; with it, it fails in well under a
+#: second with a clear error. Real curves need a few hundred pieces (the star: 216).
+MAX_ACTIVE_PIECES = 1 << 15
+
 #: Iterations allowed in u(s) (Newton from the inverse interpolant needs 0-3; bisection
 #: fallbacks at most ~60).
 MAX_NEWTON_STEPS = 64
@@ -259,8 +265,20 @@ def arc_length(curve: NurbsCurve) -> ArcLength:
     mean_speed = 0.0
     found: list[tuple[FloatArray, FloatArray]] = []
     for level in range(MAX_LEVELS):
+        if lo.size > MAX_ACTIVE_PIECES:
+            raise InvalidInputError(
+                f"arc length: {lo.size} pieces near u = {float(lo[0])!r} still unresolved after "
+                f"{level} bisections; expected a curve whose speed |C'(u)| can be integrated "
+                "(are the weights or control points extreme?)"
+            )
         u = lo[:, None] + (hi - lo)[:, None] * _FRACTIONS
         v = speed(curve, u)
+        if not np.all(np.isfinite(v)):
+            k = int(np.argwhere(~np.isfinite(v))[0, 0])
+            raise InvalidInputError(
+                f"arc length: the curve's speed |C'(u)| is not finite near u = {float(u[k, 0])!r};"
+                " expected finite weights and control points of moderate size"
+            )
         c = _TO_COEFFICIENTS @ v.T
         if level == 0:
             weights = chebyshev.integral_weights(SERIES_POINTS)
