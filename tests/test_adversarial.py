@@ -29,7 +29,7 @@ import tomli_w
 from nurbsplan.errors import InvalidInputError, NurbsplanError, UnreachableError
 from nurbsplan.interpolate import MAX_SAMPLES, sample_times
 from nurbsplan.io.curve_files import MAX_CURVE_FILE_BYTES, read_curve_file
-from nurbsplan.io.dxf import MAX_DXF_BYTES, read_dxf, write_dxf
+from nurbsplan.io.dxf import MAX_DXF_BYTES, read_dxf
 from nurbsplan.io.trajectory_csv import MAX_CSV_BYTES, read_joint_csv
 from nurbsplan.jobs import MAX_JOB_FILE_BYTES, load_job, load_limits_file
 from nurbsplan.limits import check_limits
