@@ -1,46 +1,81 @@
 """Arc length s(u), its inverse u(s), curvature and the curvature peaks of a NURBS curve.
 
-:func:`arc_length` integrates the speed ``|C'(u)|`` by Gauss-Legendre quadrature on every knot
-span, bisecting a span's pieces until two successive refinements agree to
-``ARC_LENGTH_RTOL``; the accepted pieces form a table (breaks in u, cumulative s) held by the
-frozen :class:`ArcLength`. ``s(u)`` adds one more Gauss-Legendre rule from the table break
-below u; ``u(s)`` starts from a cubic Hermite guess on the table (slopes ``du/ds = 1/|C'|``)
-and finishes with safeguarded Newton (``ds/du = |C'|``) to ``U_OF_S_ATOL_M``.
+:func:`arc_length` cuts every knot span into pieces on which the speed ``v(u) = |C'(u)|`` is
+resolved by its Chebyshev interpolant (:mod:`nurbsplan.chebyshev`): ``SERIES_POINTS``
+samples at the Chebyshev points of the first kind give the coefficients of ``v`` in
+``T_0 .. T_16``. A piece is halved until its last ``TAIL_COEFFICIENTS`` coefficients fall
+below ``ARC_LENGTH_RTOL`` of the speed (or of the curve's mean speed, so that a cusp inside a
+span still converges) plus the round-off of sampling ``v`` at floating-point parameters
+(``NOISE_ULPS``). The series' exact antiderivative is ``s(u)`` on the piece. The frozen
+:class:`ArcLength` holds the pieces (breaks in u, cumulative s), the speed series, its
+antiderivative and a Chebyshev interpolant of the inverse ``u(s)`` on each piece. Then
 
-Curvature is ``kappa = |C' x C''| / |C'|^3`` (The NURBS Book, sec. 1.3 / any differential
-geometry text); ``d kappa / ds = (d kappa / du) / |C'|``.
+- ``s(u)`` is one Clenshaw sum, with no curve evaluation;
+- ``u(s)`` is the inverse interpolant, corrected where needed by safeguarded Newton on the
+  same ``s(u)`` polynomial (``ds/du`` is the speed series), so ``s_of_u(u_of_s(s))`` returns
+  ``s`` to ``U_OF_S_ATOL_M``, or to half the arc length between the floats next to u where
+  that is larger.
+
+:func:`curvature_peaks` locates the maxima of :func:`nurbsplan.curvature.curvature` (also
+importable from here) along the curve and reports their arc-length positions.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
-from numpy.polynomial.legendre import leggauss
 from numpy.typing import ArrayLike, NDArray
 from scipy.signal import find_peaks
 
+from nurbsplan import chebyshev
+from nurbsplan.curvature import curvature, curvature_derivative_s
 from nurbsplan.errors import InvalidInputError, NurbsplanError
 from nurbsplan.nurbs import NurbsCurve, span_grid
 from nurbsplan.roots import bracketed_newton
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
 
-#: Relative tolerance of the arc-length table: a piece is accepted when its Gauss-Legendre
-#: value and the sum over its two halves differ by at most this fraction (of the piece's
-#: length, or of the curve's length times its share of the domain, whichever is larger, so
-#: that a kink inside a span still converges). The issue asks for 1e-10 or better.
+#: Relative tolerance of the arc-length table: a piece is accepted when the last
+#: ``TAIL_COEFFICIENTS`` Chebyshev coefficients of its speed are at most this fraction of its
+#: largest speed or of the curve's mean speed, whichever is larger, plus the sampling noise
+#: floor (``NOISE_ULPS``). The issue asks for 1e-10 or better; measured against an
+#: extended-precision reference the length is good to 1e-13 or better (docs/geometry.md).
 ARC_LENGTH_RTOL = 1e-12
 
-#: Accuracy of ``u_of_s`` in arc length: ``|s(u(s)) - s| <= U_OF_S_ATOL_M`` (1e-9 mm).
+#: Accuracy of ``u_of_s`` in arc length: ``|s_of_u(u_of_s(s)) - s| <= U_OF_S_ATOL_M`` (1e-9
+#: mm) wherever the floats next to ``u`` lie closer than ``2 * U_OF_S_ATOL_M`` apart along
+#: the curve (``|C'(u)| * spacing(u) <= 2e-12 m``: the star needs 0.6 m per unit of u, the
+#: bound allows 9,000 near u = 1). On a faster parametrisation no float u does better than
+#: half that gap, ``|C'(u)| * spacing(u) / 2``, and u(s) returns that best float.
 U_OF_S_ATOL_M = 1e-12
 
-#: Gauss-Legendre nodes per piece (exact for polynomials of degree 15). More pieces of a
-#: lower-order rule make s(u) and u(s) cheaper than fewer pieces of a higher one.
-GAUSS_NODES = 8
+#: Newton in u(s) stops once ``|s(u) - s|`` is below this (m), or when no float closer to
+#: the root is left (its next step rounds to u, or the bracket holds no float inside).
+U_OF_S_NEWTON_TOL_M = 0.1 * U_OF_S_ATOL_M
+
+#: Chebyshev points (of the first kind) per piece: the speed series has degree 16.
+SERIES_POINTS = 17
+
+#: Trailing coefficients that must be below the tolerance.
+TAIL_COEFFICIENTS = 4
+
+#: Sampling noise floor, in ulps of u. A sample ``v(u_i)`` is taken at ``u_i`` rounded to a
+#: float, so it is off by up to ``|dv/du| * spacing(u_i) / 2`` (as much again from rounding
+#: the piece's ends into the node), and a coefficient by up to twice the largest sample
+#: error. Where ``|dv/du| / v`` reaches ~1e5 (a near-stationary point, or the speed rising
+#: ~5e4-fold over a span of 1e-3 of the domain between weights 3.2 and 0.2) that is ~1e-11
+#: of v on pieces of every width, above ``ARC_LENGTH_RTOL``: without the floor such a piece
+#: never converges.
+NOISE_ULPS = 2.0
 
 #: Bisection levels allowed per knot span (2**-40 of a span is below double resolution).
 MAX_LEVELS = 40
+
+#: Iterations allowed in u(s) (Newton from the inverse interpolant needs 0-3; bisection
+#: fallbacks at most ~60).
+MAX_NEWTON_STEPS = 64
 
 #: Samples per knot span used to locate the curvature peaks before refining them.
 PEAK_SAMPLES_PER_SPAN = 64
@@ -49,18 +84,10 @@ PEAK_SAMPLES_PER_SPAN = 64
 #: the largest curvature: round-off ripple (~1e-15 on a circle) is not a peak.
 PEAK_PROMINENCE_RTOL = 1e-9
 
-#: Newton steps allowed in u(s) (quadratic convergence from the Hermite guess needs 2-3;
-#: bisection fallbacks need at most ~60).
-MAX_NEWTON_STEPS = 100
-
-#: Nodes of the Gauss-Legendre rule that integrates a short Newton step in u(s).
-SHORT_GAUSS_NODES = 6
-
-#: A Newton step shorter than this fraction of its piece is integrated with the short rule.
-SHORT_STEP = 1e-2
-
-_FULL = leggauss(GAUSS_NODES)
-_SHORT = leggauss(SHORT_GAUSS_NODES)
+_NODES = chebyshev.nodes(SERIES_POINTS)
+_FRACTIONS = 0.5 * (1.0 + _NODES)
+_TO_COEFFICIENTS = chebyshev.values_to_coefficients(SERIES_POINTS)
+_T_AT_NODES = np.polynomial.chebyshev.chebvander(_NODES, SERIES_POINTS).T  # (n + 1, n)
 
 
 def speed(curve: NurbsCurve, u: ArrayLike) -> FloatArray:
@@ -68,24 +95,14 @@ def speed(curve: NurbsCurve, u: ArrayLike) -> FloatArray:
     return np.linalg.norm(curve.evaluate(u, nu=1), axis=-1)
 
 
-def _gauss(
-    curve: NurbsCurve,
-    a: FloatArray,
-    b: FloatArray,
-    rule: tuple[FloatArray, FloatArray] = _FULL,
-) -> FloatArray:
-    """Integrate the speed from ``a`` to ``b`` (shape (k,) each) with one Gauss-Legendre rule."""
-    nodes, weights = rule
-    half = 0.5 * (b - a)
-    u = (0.5 * (a + b))[:, None] + half[:, None] * nodes
-    # Elementwise product and np.sum, not a BLAS dot: np.sum of the 8 weights is exactly 2.0
-    # (the dot gives 2 - 2e-16), so a constant speed integrates without a stray ulp.
-    return half * np.sum(speed(curve, u) * weights, axis=-1)
-
-
 @dataclass(frozen=True, eq=False)
 class ArcLength:
     """The arc-length table of a curve; build it with :func:`arc_length`.
+
+    On piece ``j`` (``u_breaks[j] <= u <= u_breaks[j+1]``, half-width ``h_j``) the local
+    coordinate is ``x = 2 (u - u_breaks[j]) / (u_breaks[j+1] - u_breaks[j]) - 1``, and
+    ``s(u) = s_breaks[j] + h_j (F_j(x) - integral_start[j])``, ``F_j`` the series of
+    ``integral_coefficients[:, j]`` (clipped to ``[s_breaks[j], s_breaks[j+1]]``).
 
     Attributes
     ----------
@@ -95,8 +112,15 @@ class ArcLength:
         Parameters of the table's pieces (every knot is one of them).
     s_breaks : ndarray, shape (k + 1,)
         Arc length (m) from the start to each break; ``s_breaks[-1] == length``.
-    speed_start, speed_end : ndarray, shape (k,)
-        ``|C'|`` at the start and end of each piece (one-sided), for the u(s) initial guess.
+    speed_coefficients : ndarray, shape (SERIES_POINTS, k)
+        Chebyshev coefficients (in x) of ``|C'|`` (m per unit of u) on each piece.
+    integral_coefficients : ndarray, shape (SERIES_POINTS + 1, k)
+        Chebyshev coefficients of ``F_j``, the antiderivative (in x) of the speed series.
+    integral_start : ndarray, shape (k,)
+        ``F_j(-1)`` as the same Clenshaw sum gives it (so ``s(u_breaks[j])`` is exact).
+    inverse_coefficients : ndarray, shape (SERIES_POINTS, k)
+        Chebyshev coefficients of u in ``sigma = 2 (s - s_breaks[j]) / (s_breaks[j+1] -
+        s_breaks[j]) - 1``: the starting guess of u(s).
     length : float
         Total length (m), relative accuracy ``ARC_LENGTH_RTOL``.
     """
@@ -104,23 +128,30 @@ class ArcLength:
     curve: NurbsCurve
     u_breaks: FloatArray
     s_breaks: FloatArray
-    speed_start: FloatArray
-    speed_end: FloatArray
+    speed_coefficients: FloatArray
+    integral_coefficients: FloatArray
+    integral_start: FloatArray
+    inverse_coefficients: FloatArray
     length: float
 
     def s_of_u(self, u: ArrayLike) -> FloatArray:
-        """Return the arc length from the start to ``u``, shape u.shape, in metres."""
+        """Return the arc length from the start to ``u``, shape u.shape, in metres.
+
+        Exactly 0 at the start, ``length`` at the end and ``s_breaks[j]`` at every break;
+        non-decreasing across breaks.
+        """
         uu = self.curve.check_parameter(u)
         flat = uu.reshape(-1)
-        j = self._piece(self.u_breaks, flat)
-        s = self.s_breaks[j] + _gauss(self.curve, self.u_breaks[j], flat)
-        return s.reshape(uu.shape)
+        j = _piece(self.u_breaks, flat)
+        return self._s_local(j, self._x(j, flat)).reshape(uu.shape)
 
     def u_of_s(self, s: ArrayLike) -> FloatArray:
         """Return the parameter at arc length ``s`` (m), shape s.shape.
 
-        Accurate to ``|s_of_u(u_of_s(s)) - s| <= U_OF_S_ATOL_M``. ``s`` within
-        ``1e-12 * length`` outside ``[0, length]`` is clamped; further out is an error.
+        ``|s_of_u(u_of_s(s)) - s| <= U_OF_S_ATOL_M`` wherever the floats near u allow it
+        (see ``U_OF_S_ATOL_M``); 0 and ``length`` map onto the domain's ends exactly.
+        ``s`` within ``1e-12 * length`` outside ``[0, length]`` is clamped; further out is an
+        error.
         """
         ss = np.array(s, dtype=float)
         slack = 1e-12 * self.length
@@ -133,111 +164,115 @@ class ArcLength:
                 "expected an arc length along the curve"
             )
         flat = np.clip(ss, 0.0, self.length).reshape(-1)
-        j = self._piece(self.s_breaks, flat)
-        u0, u1 = self.u_breaks[j], self.u_breaks[j + 1]
-        s0, ds = self.s_breaks[j], np.diff(self.s_breaks)[j]
-        guess = _hermite_guess(flat, u0, u1, s0, ds, self.speed_start[j], self.speed_end[j])
-        return _newton_u_of_s(self.curve, flat, u0, u1, s0, guess).reshape(ss.shape)
-
-    def _piece(self, breaks: FloatArray, values: FloatArray) -> NDArray[np.intp]:
-        j = np.searchsorted(breaks, values, side="right") - 1
-        return np.clip(j, 0, len(breaks) - 2)
-
-
-def _newton_u_of_s(
-    curve: NurbsCurve,
-    target: FloatArray,
-    u0: FloatArray,
-    u1: FloatArray,
-    s0: FloatArray,
-    guess: FloatArray,
-) -> FloatArray:
-    """Solve ``s(u) = target`` on the pieces ``[u0, u1]`` (``s(u0) = s0``) by safeguarded Newton.
-
-    ``s`` at the guess comes from one full Gauss-Legendre rule from ``u0``; each Newton step
-    then adds the integral over the step, with ``SHORT_GAUSS_NODES`` nodes when the step is
-    below ``SHORT_STEP`` of the piece (error ~ (step/piece)**12 relative, far below round-off),
-    so an iteration costs a fraction of a full rule. Steps that leave the bracket bisect.
-    """
-    lo, hi = u0.copy(), u1.copy()
-    u = guess.copy()
-    s_u = s0 + _gauss(curve, u0, u)
-    active = np.arange(u.size)
-    for _ in range(MAX_NEWTON_STEPS):
-        ua, err = u[active], s_u[active] - target[active]
-        below = err < 0
-        lo[active] = np.where(below, ua, lo[active])
-        hi[active] = np.where(below, hi[active], ua)
-        la, ha = lo[active], hi[active]
-        done = (np.abs(err) <= 0.1 * U_OF_S_ATOL_M) | (ha - la <= 4 * np.spacing(ha))
-        active, ua, err, la, ha = active[~done], ua[~done], err[~done], la[~done], ha[~done]
-        if active.size == 0:
-            break
-        v = speed(curve, ua)
+        j = _piece(self.s_breaks, flat)
+        a, b = self.u_breaks[j], self.u_breaks[j + 1]
+        s0, s1 = self.s_breaks[j], self.s_breaks[j + 1]
         with np.errstate(divide="ignore", invalid="ignore"):
-            step = ua - err / v
-        newton = (v > 0) & (step > la) & (step < ha)
-        u_next = np.where(newton, step, 0.5 * (la + ha))
-        short = newton & (np.abs(u_next - ua) <= SHORT_STEP * (u1[active] - u0[active]))
-        s_next = np.empty_like(u_next)
-        s_next[short] = s_u[active[short]] + _gauss(curve, ua[short], u_next[short], _SHORT)
-        far = active[~short]
-        s_next[~short] = s0[far] + _gauss(curve, u0[far], u_next[~short])
-        u[active], s_u[active] = u_next, s_next
-    return u
+            sigma = np.where(s1 > s0, 2.0 * (flat - s0) / (s1 - s0) - 1.0, -1.0)
+        guess = np.clip(chebyshev.clenshaw(self.inverse_coefficients, j, sigma), a, b)
+        # A piece's ends invert exactly: s_of_u(u_breaks[j]) is s_breaks[j] bit for bit.
+        guess = np.where(flat <= s0, a, np.where(flat >= s1, b, guess))
+        u = self._solve(j, flat, guess)
+        u = np.where(flat <= 0.0, self.u_breaks[0], np.where(flat >= self.length,
+                                                            self.u_breaks[-1], u))
+        return u.reshape(ss.shape)
+
+    def _x(self, j: IntArray, u: FloatArray) -> FloatArray:
+        a, b = self.u_breaks[j], self.u_breaks[j + 1]
+        return np.clip(2.0 * (u - a) / (b - a) - 1.0, -1.0, 1.0)
+
+    def _s_local(self, j: IntArray, x: FloatArray) -> FloatArray:
+        half = 0.5 * (self.u_breaks[j + 1] - self.u_breaks[j])
+        f = chebyshev.clenshaw(self.integral_coefficients, j, x) - self.integral_start[j]
+        return np.clip(self.s_breaks[j] + half * f, self.s_breaks[j], self.s_breaks[j + 1])
+
+    def _solve(self, j: IntArray, target: FloatArray, guess: FloatArray) -> FloatArray:
+        """Solve ``s(u) = target`` on pieces ``j`` (each shape (m,)) by safeguarded Newton.
+
+        The residual is ``s_of_u``'s own polynomial, so the answer round-trips. Steps that
+        leave the bracket (or meet a non-positive slope) bisect. Returns the best float
+        evaluated: within ``U_OF_S_NEWTON_TOL_M``, or the float nearest the root.
+        """
+        lo, hi = self.u_breaks[j].copy(), self.u_breaks[j + 1].copy()
+        u, best = guess.copy(), guess.copy()
+        best_err = np.full(u.shape, np.inf)
+        active = np.arange(u.size)
+        for _ in range(MAX_NEWTON_STEPS):
+            ja, ua = j[active], u[active]
+            x = self._x(ja, ua)
+            err = self._s_local(ja, x) - target[active]
+            better = np.abs(err) < best_err[active]
+            best[active[better]], best_err[active[better]] = ua[better], np.abs(err[better])
+            keep = np.abs(err) > U_OF_S_NEWTON_TOL_M
+            active, ja, ua, x, err = active[keep], ja[keep], ua[keep], x[keep], err[keep]
+            if active.size == 0:
+                break
+            la = np.where(err < 0, ua, lo[active])
+            ha = np.where(err < 0, hi[active], ua)
+            v = chebyshev.clenshaw(self.speed_coefficients, ja, x)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = ua - err / v
+            newton = (v > 0) & (step >= la) & (step <= ha)
+            nxt = np.where(newton, step, 0.5 * (la + ha))
+            lo[active], hi[active], u[active] = la, ha, nxt
+            # No float closer to the root is left: the step rounds to u, or none lies inside.
+            active = active[(nxt != ua) & (ha > np.nextafter(la, np.inf))]
+            if active.size == 0:
+                break
+        return best
 
 
-def _hermite_guess(
-    s: FloatArray,
-    u0: FloatArray,
-    u1: FloatArray,
-    s0: FloatArray,
-    ds: FloatArray,
-    v0: FloatArray,
-    v1: FloatArray,
-) -> FloatArray:
-    """Cubic Hermite interpolation of u(s) on a piece, with end slopes ``1 / |C'|``."""
+def _piece(breaks: FloatArray, values: FloatArray) -> IntArray:
+    j = np.searchsorted(breaks, values, side="right") - 1
+    return np.clip(j, 0, len(breaks) - 2)
+
+
+def _sampling_noise(u: FloatArray, v: FloatArray) -> FloatArray:
+    """Round-off floor (m per unit of u) of the coefficients from samples ``v`` at ``u`` (k, n).
+
+    ``NOISE_ULPS * spacing(u) * max |dv/du|``, the slope taken between neighbouring nodes.
+    """
+    du, dv = np.diff(u, axis=1), np.abs(np.diff(v, axis=1))
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(ds > 0, (s - s0) / ds, 0.0)
-        m0 = np.where(v0 > 0, ds / v0, u1 - u0)
-        m1 = np.where(v1 > 0, ds / v1, u1 - u0)
-    t2, t3 = t * t, t * t * t
-    u = (2 * t3 - 3 * t2 + 1) * u0 + (t3 - 2 * t2 + t) * m0
-    u += (-2 * t3 + 3 * t2) * u1 + (t3 - t2) * m1
-    return np.clip(u, u0, u1)
+        slope = np.where(du > 0, dv / du, 0.0)
+    return NOISE_ULPS * np.spacing(np.max(np.abs(u), axis=1)) * np.max(slope, axis=1)
 
 
 def arc_length(curve: NurbsCurve) -> ArcLength:
-    """Build the arc-length table of ``curve`` (adaptive Gauss-Legendre per knot span).
+    """Build the arc-length table of ``curve`` (adaptive piecewise Chebyshev per knot span).
 
     Returns
     -------
     ArcLength
-        With ``length`` accurate to a relative ``ARC_LENGTH_RTOL``.
+        With ``length`` accurate to a relative ``ARC_LENGTH_RTOL``; on pieces where the
+        speed varies so fast that its samples carry more round-off than that, to the sampling
+        floor (``NOISE_ULPS * spacing(u) * |dv/du|`` per unit of u, over such pieces only).
 
     Raises
     ------
     NurbsplanError
         If a piece fails to converge within ``MAX_LEVELS`` bisections (not seen in practice:
-        the tolerance rule converges even across kinks).
+        the tolerance converges across kinks, the noise floor where round-off rules).
     """
     b = curve.breakpoints
     lo, hi = b[:-1], b[1:]
-    whole = _gauss(curve, lo, hi)
-    estimate = float(whole.sum())
-    width = b[-1] - b[0]
-    pieces_lo: list[FloatArray] = []
-    pieces_s: list[FloatArray] = []
-    for _ in range(MAX_LEVELS):
+    mean_speed = 0.0
+    found: list[tuple[FloatArray, FloatArray]] = []
+    for level in range(MAX_LEVELS):
+        u = lo[:, None] + (hi - lo)[:, None] * _FRACTIONS
+        v = speed(curve, u)
+        c = _TO_COEFFICIENTS @ v.T
+        if level == 0:
+            weights = chebyshev.integral_weights(SERIES_POINTS)
+            mean_speed = float(np.sum(0.5 * (hi - lo) * (weights @ c))) / (b[-1] - b[0])
+        tail = np.max(np.abs(c[-TAIL_COEFFICIENTS:]), axis=0)
+        scale = np.maximum(np.max(v, axis=1), mean_speed)
+        ok = tail <= ARC_LENGTH_RTOL * scale
+        rest = np.flatnonzero(~ok)
+        ok[rest] = tail[rest] <= ARC_LENGTH_RTOL * scale[rest] + _sampling_noise(u[rest], v[rest])
+        found.append((lo[ok], c[:, ok]))
         mid = 0.5 * (lo + hi)
-        left, right = _gauss(curve, lo, mid), _gauss(curve, mid, hi)
-        halves = left + right
-        scale = np.maximum(halves, estimate * (hi - lo) / width)
-        ok = np.abs(whole - halves) <= ARC_LENGTH_RTOL * scale
-        pieces_lo += [lo[ok], mid[ok]]
-        pieces_s += [left[ok], right[ok]]
         lo, hi = np.concatenate([lo[~ok], mid[~ok]]), np.concatenate([mid[~ok], hi[~ok]])
-        whole = np.concatenate([left[~ok], right[~ok]])
         if lo.size == 0:
             break
     else:
@@ -245,53 +280,46 @@ def arc_length(curve: NurbsCurve) -> ArcLength:
             f"arc length did not converge to {ARC_LENGTH_RTOL:g} on {lo.size} pieces near "
             f"u = {float(lo[0])!r} after {MAX_LEVELS} bisections"
         )
-    starts = np.concatenate(pieces_lo)
+    starts = np.concatenate([f[0] for f in found])
     order = np.argsort(starts, kind="stable")
     u_breaks = np.append(starts[order], b[-1])
-    piece_s = np.concatenate(pieces_s)[order]
-    s_breaks = np.concatenate([[0.0], np.cumsum(piece_s)])
-    speed_start = speed(curve, u_breaks[:-1])
-    # One-sided speed at each piece's end: evaluate just inside the piece.
-    speed_end = speed(curve, np.maximum(np.nextafter(u_breaks[1:], -np.inf), u_breaks[:-1]))
-    arrays = (u_breaks, s_breaks, speed_start, speed_end)
-    for a in arrays:
+    coefficients = np.ascontiguousarray(np.concatenate([f[1] for f in found], axis=1)[:, order])
+    integral = chebyshev.antiderivative(coefficients)
+    every = np.arange(len(order))
+    start = chebyshev.clenshaw(integral, every, np.full(every.size, -1.0))
+    end = chebyshev.clenshaw(integral, every, np.full(every.size, 1.0))
+    # The same products and sums as _s_local at x = 1, so s_of_u(u_max) == length exactly.
+    s_breaks = np.concatenate([[0.0], np.cumsum(np.maximum(
+        0.5 * (u_breaks[1:] - u_breaks[:-1]) * (end - start), 0.0))])
+    table = ArcLength(curve, u_breaks, s_breaks, coefficients, integral, start,
+                      np.zeros((SERIES_POINTS, every.size)), length=float(s_breaks[-1]))
+    inverse = _inverse_coefficients(table)
+    for a in (u_breaks, s_breaks, coefficients, integral, start, inverse):
         a.setflags(write=False)
-    return ArcLength(curve, *arrays, length=float(s_breaks[-1]))
+    return replace(table, inverse_coefficients=inverse)
 
 
-def curvature(curve: NurbsCurve, u: ArrayLike) -> FloatArray:
-    """Return the curvature ``kappa = |C' x C''| / |C'|^3`` (1/m), shape u.shape.
+def _inverse_coefficients(table: ArcLength) -> FloatArray:
+    """Chebyshev coefficients (SERIES_POINTS, k) of u in sigma on each piece.
 
-    ``inf`` where ``C'(u) = 0`` (a stationary point of the parametrisation).
+    The speed series' nodes ``x_i`` have known arc lengths (the antiderivative there, one
+    matrix product for all pieces); the polynomial through the points
+    ``(sigma(s(x_i)), x_i)`` (barycentric form) is evaluated at the Chebyshev points in
+    sigma. The images of Chebyshev points under a smooth monotone
+    s(u) are nearly Chebyshev points, so this is accurate (to ~1e-14 of a piece on the star)
+    wherever the speed varies moderately over a piece; elsewhere it is only the starting guess
+    that Newton corrects. A piece without length (coincident points) gets the linear guess.
     """
-    d = curve.derivatives(u, order=2)
-    cross = np.linalg.norm(np.cross(d[1], d[2]), axis=-1)
-    v = np.linalg.norm(d[1], axis=-1)
+    du = np.diff(table.u_breaks)[:, None]
+    # s - s_breaks[j] at the nodes, all pieces at once (T_k at the nodes as a matrix).
+    at_nodes = table.integral_coefficients.T @ _T_AT_NODES
+    partial = 0.5 * du * (at_nodes - table.integral_start[:, None])
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(v > 0, cross / v**3, np.inf)
-
-
-def curvature_derivative_s(curve: NurbsCurve, u: ArrayLike) -> FloatArray:
-    """Return ``d kappa / ds`` (1/m^2), shape u.shape.
-
-    With ``c = C' x C''``, ``c' = C' x C'''`` and ``v = |C'|``::
-
-        d kappa/du = (c . c') / (|c| v^3) - 3 |c| (C' . C'') / v^5,   d kappa/ds = (d kappa/du) / v
-
-    At interior knots this is the right-hand limit (``C'''`` may jump there). Where
-    ``c = 0`` (a straight piece or an inflection) ``|c|`` is not differentiable and 0 is
-    returned; ``nan`` where ``C' = 0``.
-    """
-    d = curve.derivatives(u, order=3)
-    c = np.cross(d[1], d[2])
-    dc = np.cross(d[1], d[3])
-    norm_c = np.linalg.norm(c, axis=-1)
-    v = np.linalg.norm(d[1], axis=-1)
-    va = np.sum(d[1] * d[2], axis=-1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        first = np.where(norm_c > 0, np.sum(c * dc, axis=-1) / (norm_c * v**3), 0.0)
-        dkappa_du = first - 3 * norm_c * va / v**5
-        return np.where(v > 0, dkappa_du / v, np.nan)
+        t = 2.0 * partial / np.diff(table.s_breaks)[:, None] - 1.0
+    x = chebyshev.barycentric(t, np.broadcast_to(_NODES, t.shape), _NODES)
+    x = np.where(np.all(np.isfinite(x), axis=1, keepdims=True), x, _NODES)
+    u = table.u_breaks[:-1, None] + du * np.clip(0.5 * (1.0 + x), 0.0, 1.0)
+    return np.ascontiguousarray(_TO_COEFFICIENTS @ u.T)
 
 
 @dataclass(frozen=True, eq=False)

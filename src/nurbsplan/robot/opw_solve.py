@@ -1,8 +1,28 @@
-"""The closed-form inverse-kinematics kernel of [B14] Sec. 3 (used by :mod:`.opw`).
+"""The closed-form inverse-kinematics equations of [B14] Sec. 3, as in-place stages.
 
 M. Brandstötter, A. Angerer and M. Hofbaur, "An Analytical Solution of the Inverse Kinematics
 Problem of Industrial Serial Manipulators with an Ortho-parallel Basis and a Spherical Wrist",
-Austrian Robotics Workshop 2014. Conventions and slot order: :mod:`nurbsplan.robot.opw`.
+Austrian Robotics Workshop 2014. Conventions and slot order: :mod:`nurbsplan.robot.opw`; the
+work arrays and the final wrap to joint angles: :mod:`nurbsplan.robot.opw_kernel`.
+
+Cost model, measured on this project's machines (docs/robot-model.md, section 8): numpy's
+``arctan2`` and ``arccos`` are scalar libm calls (22-55 ns per element), ``arctan`` 10-15 ns,
+arithmetic 0.3 ns per element (division 0.8, ``sqrt`` 1.4, ``copysign`` 0.8), and every ufunc
+call 1-2 us of fixed overhead. Hence:
+
+- every angle is an ``atan2`` computed as ``atan(y / x) + copysign(pi/2, x)``
+  (:func:`half_turn_angle`, the angle plus pi/2 modulo 2 pi), or as ``pi/2 - atan(x / y)``
+  when ``y >= 0`` (:func:`polar_complement`: theta5, and gamma and delta, whose ``acos`` is the
+  ``atan2`` of the cosine and its sine, which the angle sums need anyway);
+- each distinct value is computed once: the 8 solutions share 2 values of theta1 (one
+  ``arctan`` when ``b = 0``), 2 of (alpha, gamma, delta) (one per shoulder) and 4 wrists (one
+  per arm); the flipped wrist ([B14] Eq. 11) comes from the unflipped one's joint angles.
+  Per pose: 19 ``arctan`` (20 with ``b != 0``) for all 8 solutions, 6 (7) for one;
+- quantities computed alike are stacked on a leading axis (one ufunc call does the work of up
+  to 6), all in place in the kernel's work arrays.
+
+Array shapes: ``m`` poses per block, ``H`` shoulders and ``E`` elbows wanted; pose quantities
+are (m,), shoulder quantities (H, m), arm quantities (H, E, m).
 """
 
 from __future__ import annotations
@@ -13,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from nurbsplan.robot.opw import OpwParameters
+    from nurbsplan.robot.opw_kernel import OpwKernel
 
 FloatArray = NDArray[np.float64]
 
@@ -21,116 +41,184 @@ FloatArray = NDArray[np.float64]
 #: exactly on the workspace boundary, up to round-off); beyond it the branch does not exist.
 ACOS_SLACK = 1e-12
 
-
-def _clip_cosine(x: FloatArray) -> FloatArray:
-    """``x`` clipped to [-1, 1] within ACOS_SLACK, NaN beyond (no such angle)."""
-    clipped: FloatArray = np.where(np.abs(x) <= 1.0 + ACOS_SLACK, np.clip(x, -1.0, 1.0), np.nan)
-    return clipped
+_HALF_PI = 0.5 * np.pi
 
 
-def theta_solutions(
-    params: OpwParameters,
-    poses: FloatArray,
-    arms: tuple[tuple[int, int], ...],
-    flips: tuple[int, ...],
-) -> FloatArray:
-    """[B14] Sec. 3 for the arm choices ``arms`` = ((shoulder, elbow), ...) and wrist ``flips``.
+def half_turn_angle(out: FloatArray, y: FloatArray, x: FloatArray) -> None:
+    """``out = atan2(y, x) + pi/2`` modulo 2 pi, as ``atan(y / x) + copysign(pi/2, x)``;
+    overwrites ``x`` (with ``copysign(pi/2, x)``).
 
-    Returns theta of shape (6, len(flips), len(arms), n), joint-major and sample-last so that
-    every operation below runs over contiguous rows; NaN where a branch does not exist. Angles
-    are not wrapped. Transcendental functions are the cost here, so each is evaluated once per
-    distinct value: theta1's cosine and sine come from the wrist centre's coordinates, and the
-    flipped wrist is the unflipped one turned by pi ([B14] Eq. 11).
+    For ``x > 0`` this is ``atan2 + pi/2``; for ``x < 0`` (also ``x = -0``) ``atan2 + pi/2``
+    or that minus 2 pi; ``x = +-0`` with ``y != 0`` gives ``atan(+-inf) = +-pi/2``, right in
+    every sign combination. Only ``x = y = 0`` (NaN) needs the callers' care. The result lies
+    in [-pi, pi] with an error of a few ulps of pi, like ``arctan2``'s. ``y`` broadcasts to
+    ``out``; ``x`` has its shape.
     """
-    r = [[np.ascontiguousarray(poses[:, i, j]) for j in range(3)] for i in range(3)]
-    cx = poses[:, 0, 3] - params.c4 * r[0][2]
-    cy = poses[:, 1, 3] - params.c4 * r[1][2]
-    cz = poses[:, 2, 3] - params.c4 * r[2][2]
-    shoulders = sorted({h for h, _ in arms})
-    back = np.array(shoulders)[:, None] == 1
-    b = params.b
-    with np.errstate(invalid="ignore", divide="ignore"):
-        r_sq = cx * cx + cy * cy
-        rho = np.sqrt(r_sq - b * b)  # NaN: wrist centre inside the cylinder of radius |b|
-        phi = np.arctan2(cy, cx)
-        beta = np.arctan2(b, rho) if b != 0.0 else 0.0
-        theta1 = np.where(back, phi + beta - np.pi, phi - beta)  # (ms, n)
-        # cos/sin of phi -+ beta from cos(phi) = cx/r, sin(phi) = cy/r, cos(beta) = rho/r,
-        # sin(beta) = b/r; on the joint-1 axis (r = 0) atan2 gives phi = 0.
+    np.divide(y, x, out=out)
+    np.arctan(out, out=out)
+    np.copysign(_HALF_PI, x, out=x)
+    out += x
+
+
+def polar_complement(out: FloatArray, y: FloatArray, x: FloatArray) -> None:
+    """``out = pi/2 - atan2(y, x)`` for ``y >= 0`` (angles in [0, pi]), as ``atan(x / y)``.
+
+    No quadrant correction is needed (``x / y`` has the sign of x) and, unlike a half-angle
+    formula, no cancellation near 0 or pi: ``y = +0`` gives ``atan(+-inf) = +-pi/2``, the
+    angles 0 and pi.
+    """
+    np.divide(x, y, out=out)
+    np.arctan(out, out=out)
+
+
+def arm_stage(ws: OpwKernel) -> None:
+    """From the loaded poses (``ws.rows``, whose position rows become the wrist centre):
+    ``ws.theta1`` + pi/2 (H, m), ``ws.angles`` = (alpha + pi/2, pi/2 - gamma, pi/2 - delta)
+    (3, H, m), and
+    the (cos, sin) of theta1 (``ws.cs1``, (2, H, m)) and of theta23 (``ws.cs23``, (2, H, E,
+    m)) ([B14] Eq. 4-9); NaN where the branch does not exist."""
+    c, t3, x, y, cos, sin, work = ws.c, ws.t3, ws.x, ws.y, ws.cos, ws.sin, ws.work
+    cs1, theta1, reach, dz, r_sq = ws.cs1, ws.theta1, ws.reach, ws.dz, ws.r_sq
+    # Wrist centre c = p - c4 z, in place of p.
+    np.multiply(ws.zcol, c["c4"], out=t3)
+    ws.centre -= t3
+    cx_cy = ws.centre[:2]
+    # theta1 = atan2(cy, cx) - atan2(b, rho) in front, + pi at the back; its cosine and
+    # sine are (x1, y1) / r^2 with rho signed by the shoulder ([B14] Eq. 4-5).
+    np.multiply(cx_cy, cx_cy, out=t3[:2])
+    np.add(t3[0], t3[1], out=r_sq)
+    np.subtract(r_sq, c["b_sq"], out=ws.rho)
+    np.sqrt(ws.rho, out=ws.rho)  # NaN: wrist centre inside the cylinder of radius |b|
+    np.multiply(ws.shoulder_sign, ws.rho, out=reach)  # rho signed, for now
+    np.multiply(cx_cy[:, None, :], reach, out=cs1)  # (x1, y1)
+    if ws.b_is_zero:
         on_axis = r_sq == 0.0
-        inv = np.where(on_axis, 0.0, 1.0 / r_sq)
-        c_front = np.where(on_axis, np.cos(beta), (cx * rho + cy * b) * inv)
-        s_front = np.where(on_axis, -np.sin(beta), (cy * rho - cx * b) * inv)
-        c_back = np.where(on_axis, -np.cos(beta), -(cx * rho - cy * b) * inv)
-        s_back = np.where(on_axis, -np.sin(beta), -(cy * rho + cx * b) * inv)
-        c1_sh = np.where(back, c_back, c_front)
-        s1_sh = np.where(back, s_back, s_front)
-        # Horizontal distance from the shoulder (joint-2 axis) to the wrist centre, in the
-        # direction the arm faces: nx1 in front, -(nx1 + 2 a1) at the back ([B14] Eq. 6).
-        reach = np.where(back, -(rho + params.a1), rho - params.a1)
-        dz = cz - params.c1
-        s_sq = reach * reach + dz * dz
-        k = params.forearm
-        dist = np.sqrt(s_sq)
-        alpha = np.arctan2(reach, dz)
-        cos_g = _clip_cosine((s_sq + params.c2**2 - k * k) / (2.0 * dist * params.c2))
-        cos_d = _clip_cosine((s_sq - params.c2**2 - k * k) / (2.0 * params.c2 * k))
-        gamma, delta = np.arccos(cos_g), np.arccos(cos_d)
-        sin_g, sin_d = np.sqrt(1.0 - cos_g * cos_g), np.sqrt(1.0 - cos_d * cos_d)
-        # theta23 = alpha + root (delta - gamma) - psi3: its cosine and sine by angle sums,
-        # from cos/sin of alpha (dz/dist, reach/dist), gamma, delta and psi3 = atan2(a2, c3).
-        cos_a, sin_a = dz / dist, reach / dist
-        cos_dg = cos_d * cos_g + sin_d * sin_g
-        sin_dg = sin_d * cos_g - cos_d * sin_g
-    row = np.array([shoulders.index(h) for h, _ in arms])
-    root = np.array([1.0 if e == 0 else -1.0 for _, e in arms])[:, None]
-    psi3 = np.arctan2(params.a2, params.c3)
-    theta1 = np.where(np.isnan(gamma + delta), np.nan, theta1)[row]  # (ma, n)
-    theta2 = alpha[row] - root * gamma[row]
-    theta3 = root * delta[row] - psi3
-    c1, s1 = c1_sh[row], s1_sh[row]
-    c_x, s_x = cos_dg[row], root * sin_dg[row]
-    c_u = cos_a[row] * c_x - sin_a[row] * s_x
-    s_u = sin_a[row] * c_x + cos_a[row] * s_x
-    c23 = c_u * np.cos(psi3) + s_u * np.sin(psi3)
-    s23 = s_u * np.cos(psi3) - c_u * np.sin(psi3)
-    # Rce = Ry(-theta23) Rz(-theta1) R = Rz(theta4) Ry(theta5) Rz(theta6) (ZYZ angles).
-    # m0j = row 0 of Rz(-theta1) R; eij = entries of Rce.
-    m00 = c1 * r[0][0] + s1 * r[1][0]
-    m01 = c1 * r[0][1] + s1 * r[1][1]
-    m02 = c1 * r[0][2] + s1 * r[1][2]
-    e00 = c23 * m00 - s23 * r[2][0]
-    e01 = c23 * m01 - s23 * r[2][1]
-    e02 = c23 * m02 - s23 * r[2][2]
-    e10 = c1 * r[1][0] - s1 * r[0][0]
-    e11 = c1 * r[1][1] - s1 * r[0][1]
-    e12 = c1 * r[1][2] - s1 * r[0][2]
-    e22 = s23 * m02 + c23 * r[2][2]
-    sin5 = np.sqrt(e02 * e02 + e12 * e12)
-    theta4 = np.arctan2(e12, e02)
-    theta5 = np.arctan2(sin5, e22)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        inv5 = 1.0 / sin5
-        c4 = e02 * inv5
-        s4 = e12 * inv5
+        if on_axis.any():  # wrist centre on the joint-1 axis: take phi = 0
+            cs1[0][:, on_axis] = ws.shoulder_sign
+            cs1[1][:, on_axis] = 0.0
+            r_sq[on_axis] = 1.0
+        # y1 / x1 = cy / cx for both shoulders: one arctan.
+        np.divide(ws.y1_row0, ws.x1_row0, out=t3[0])
+        np.arctan(t3[0], out=t3[0])
+        np.copysign(c["half_pi"], cs1[0], out=theta1)
+        theta1 += t3[0]
+    else:
+        np.multiply(cx_cy[::-1], ws.b_pair, out=t3[:2])
+        cs1 += t3[:2, None, :]
+        np.copyto(work[0], cs1[0])
+        half_turn_angle(theta1, cs1[1], work[0])
+    cs1 /= r_sq
+    # The arm plane: shoulder-to-wrist-centre vector (reach, dz), length dist ([B14] Eq. 6).
+    reach -= c["a1"]
+    np.subtract(ws.centre[2], c["c1"], out=ws.dz_rows)
+    s_sq, inv_dist = ws.s_sq, ws.inv_dist
+    np.multiply(reach, reach, out=s_sq)
+    np.multiply(dz, dz, out=t3[0])
+    s_sq += t3[0]
+    np.sqrt(s_sq, out=inv_dist)
+    np.divide(c["one"], inv_dist, out=inv_dist)
+    # Law of cosines: gamma at the shoulder, delta the bend at the elbow.
+    np.add(s_sq, ws.cos_shift, out=cos)
+    cos[0] *= inv_dist
+    cos *= ws.cos_scale
+    # missing = NaN where either cosine is beyond [-1, 1] by more than ACOS_SLACK (the
+    # branch does not exist), else 0; it makes every angle of that branch NaN.
+    np.abs(cos, out=work)
+    missing = work[0]
+    np.maximum(work[0], work[1], out=missing)
+    np.subtract(c["acos_bound"], missing, out=missing)
+    np.sqrt(missing, out=missing)
+    missing *= c["zero"]
+    np.clip(cos, c["minus_one"], c["one"], out=cos)
+    cos += missing
+    theta1 += missing
+    np.subtract(c["one"], cos, out=sin)
+    np.add(c["one"], cos, out=work)
+    sin *= work
+    np.sqrt(sin, out=sin)
+    # theta23 = alpha + root (delta - gamma) - psi3 (theta2 = alpha - root gamma, theta3 =
+    # root delta - psi3, psi3 = atan2(a2, c3)): cosine and sine by angle sums of
+    # alpha - psi3 (from reach, dz) and delta - gamma.
+    ap, dg, sums = ws.ap, ws.dg, ws.sums
+    np.multiply(reach, ws.psi_reach, out=ap)
+    np.multiply(dz, ws.psi_dz, out=t3[:2])
+    ap += t3[:2, None, :]
+    ap *= inv_dist
+    np.multiply(ws.cos_d_sin_d, cos[0], out=dg)  # (cos d cos g, sin d cos g)
+    np.multiply(ws.sin_d_cos_d, sin[0], out=work)  # (sin d sin g, cos d sin g)
+    work *= ws.plus_minus
+    dg += work
+    np.multiply(ap, dg[0], out=sums)  # (cos ap cos dg, sin ap cos dg)
+    np.multiply(ws.ap_rev, dg[1], out=work)  # (sin ap sin dg, cos ap sin dg)
+    work *= ws.minus_plus
+    for i, root in enumerate(ws.roots):
+        (np.add if root > 0 else np.subtract)(sums, work, out=ws.cs23[:, :, i])
+    angles = ws.angles
+    half_turn_angle(angles[0], y[0], x[0])  # alpha + pi/2; x[0] is overwritten
+    polar_complement(angles[1:], sin, cos)  # pi/2 - gamma, pi/2 - delta
+
+
+def wrist_stage(ws: OpwKernel) -> None:
+    """``ws.wrist`` = (theta4 + pi/2, theta6 + pi/2, pi/2 - theta5), shape (3, H, E, m) ([B14] Eq.
+    10-11): Rce = Ry(-theta23) Rz(-theta1) R = Rz(theta4) Ry(theta5) Rz(theta6) (ZYZ angles);
+    m0j = row 0 of Rz(-theta1) R (per shoulder), whose row 1 is row 1 (e1j) of Rce."""
+    m0, e1, e, wy, wrist = ws.m0, ws.e1, ws.e, ws.wy, ws.wrist
+    c1, s1 = ws.cs1[0], ws.cs1[1]
+    c23, s23 = ws.cs23[0], ws.cs23[1]
+    if ws.mirrored_shoulders:
+        # b = 0: the back shoulder's (cos, sin) of theta1 are the front's negated, exactly,
+        # so are its rows of Rz(-theta1) R.
+        work = wy[:, 0, 0]
+        r0, r1 = ws.r[0], ws.r[1]
+        np.multiply(r0, c1[0], out=m0[:, 0])
+        np.multiply(r1, s1[0], out=work)
+        m0[:, 0] += work
+        np.multiply(r1, c1[0], out=e1[:, 0])
+        np.multiply(r0, s1[0], out=work)
+        e1[:, 0] -= work
+        np.negative(m0[:, 0], out=m0[:, 1])
+        np.negative(e1[:, 0], out=e1[:, 1])
+    else:
+        work = wy[:, :, 0]
+        np.multiply(ws.r0b, c1, out=m0)
+        np.multiply(ws.r1b, s1, out=work)
+        m0 += work
+        np.multiply(ws.r1b, c1, out=e1)
+        np.multiply(ws.r0b, s1, out=work)
+        e1 -= work
+    # e = (e00, e01, e02, x6, e22); wy = (e12, y6, sin5): the wrist angles' (y, x) are
+    # (wy, e[2:5]) in the order (theta4, theta6, theta5).
+    e0, e02, e12 = e[0:3], e[2], ws.e12b
+    np.multiply(ws.m0b, c23, out=e0)
+    np.multiply(ws.r2b, s23, out=wy)
+    e0 -= wy
+    np.multiply(ws.m02b, s23, out=e[4])
+    np.multiply(ws.r22, c23, out=wrist[0])
+    e[4] += wrist[0]
+    np.copyto(wy[0], e12)
+    sin5 = wy[2]
+    np.multiply(e02, e02, out=sin5)
+    np.multiply(e12, e12, out=wrist[0][:, :1])
+    sin5 += wrist[0][:, :1]
+    np.sqrt(sin5, out=sin5)
+    # theta6 from row 1 of Rz(-theta4) Rce = Ry(theta5) Rz(theta6) = (sin6, cos6, 0), times
+    # sin5 > 0 (cos4 = e02 / sin5, sin4 = e12 / sin5): unlike the last row of Rce, this
+    # stays consistent with theta4 at and near theta5 = 0, so the pose is reproduced to
+    # round-off even at the wrist singularity.
+    np.multiply(e02, ws.e10b, out=wy[1])
+    np.multiply(e12, e[0], out=wrist[0])
+    wy[1] -= wrist[0]
+    np.multiply(e12, e[1], out=wrist[0])
+    np.multiply(e02, ws.e11b, out=e[3])
+    e[3] -= wrist[0]
+    half_turn_angle(wrist[0:2], wy[0:2], e[2:4])  # theta4, theta6 + pi/2; e[2:4] overwritten
+    polar_complement(wrist[2], sin5, e[4])  # pi/2 - theta5
     singular = sin5 == 0.0
     if singular.any():  # exactly on the wrist singularity: take theta4 = 0
-        theta4[singular], c4[singular], s4[singular] = 0.0, 1.0, 0.0
-    # theta6 from row 1 of Rz(-theta4) Rce = Ry(theta5) Rz(theta6) = (sin6, cos6, 0): unlike
-    # the last row of Rce, this stays consistent with theta4 at and near theta5 = 0, so the
-    # pose is reproduced to round-off even at the wrist singularity.
-    theta6 = np.arctan2(c4 * e10 - s4 * e00, c4 * e11 - s4 * e01)
-    out = np.empty((6, len(flips), len(arms), len(cx)))
-    for w, flip in enumerate(flips):
-        out[0, w] = theta1
-        out[1, w] = theta2
-        out[2, w] = theta3
-        if flip:
-            out[3, w] = theta4 + np.pi
-            out[4, w] = -theta5
-            out[5, w] = theta6 + np.pi
-        else:
-            out[3, w] = theta4
-            out[4, w] = theta5
-            out[5, w] = theta6
-    return out
+        shape = singular.shape
+        e10 = np.broadcast_to(ws.e10b, shape)[singular]
+        e11 = np.broadcast_to(ws.e11b, shape)[singular]
+        wrist[0][singular] = _HALF_PI
+        wrist[1][singular] = np.arctan2(e10, e11) + _HALF_PI
+
+
