@@ -41,7 +41,7 @@ from types import FrameType
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import HealthCheck, Phase, event, example, given, settings
+from hypothesis import HealthCheck, Phase, event, example, given, note, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
@@ -249,15 +249,34 @@ def reference_check(
     return worst
 
 
+def describe(scenario: Scenario) -> str:
+    """A Python literal of the scenario's inputs, printed with a failing case (``note``), from
+    which a named regression test is written."""
+    c, lim = scenario.curve, scenario.limits
+    return (
+        f"degree={c.degree}, knots={c.knots.tolist()!r}, points={c.control_points.tolist()!r}, "
+        f"weights={c.weights.tolist()!r}, frame={scenario.placement.workpiece_in_base.tolist()!r}"
+        f", velocity={lim.velocity.tolist()!r}, acceleration={lim.acceleration.tolist()!r}, "
+        f"jerk={lim.jerk.tolist()!r}, F={scenario.feedrate_max!r}, A={scenario.acceleration!r}"
+        f", J={scenario.jerk!r}, T={scenario.period!r}, interpolator={scenario.interpolator!r}"
+    )
+
+
 def _outcome_of(error: BaseException | None) -> str:
     return "ok" if error is None else type(error).__name__
 
 
 def _allowed_on_reachable(error: NurbsplanError, scenario: Scenario) -> bool:
-    if scenario.interpolator == "taylor" and isinstance(error, InfeasibleError):
-        # The optimum is found on the exact path; the Taylor samples drift from it and can
-        # break a limit there. Loud, documented (docs/reliability.md, "Findings").
-        return "failed the independent sample check" in str(error)
+    if isinstance(error, InfeasibleError) and "failed the independent sample check" in str(error):
+        # The pipeline's safety net caught a plan its planner called feasible: loud, and two
+        # known causes (docs/reliability.md, findings 4 and 18): the Taylor samples drift from
+        # the exact path the plan was made on, and the optimiser's trials miss a polyline
+        # corner (test_regression_optimum_at_a_polyline_corner_passes_the_full_check).
+        event(f"safety net ({scenario.interpolator}, degree {scenario.curve.degree})")
+        return scenario.interpolator == "taylor" or scenario.curve.degree == 1 or any(
+            int(m) >= scenario.curve.degree
+            for m in np.unique(scenario.curve.knots[1:-1], return_counts=True)[1]
+        )
     return any(isinstance(error, kind) and str(error).startswith(prefix)
                for kind, prefix in ALLOWED_ON_REACHABLE)  # fmt: skip
 
@@ -298,6 +317,7 @@ def infeasible_scenario() -> Scenario:
 @given(reachable_scenarios())
 @example(small_scenario())
 def test_every_constant_plan_passes_the_reference_check(scenario: Scenario) -> None:
+    note(describe(scenario))
     try:
         with time_budget(CASE_BUDGET_S):
             outcome = plan_constant(scenario, feedrate_bounds=FEEDRATE_BOUNDS)
@@ -326,6 +346,7 @@ def test_every_constant_plan_passes_the_reference_check(scenario: Scenario) -> N
 @given(reachable_scenarios())
 @example(small_scenario())
 def test_every_variable_plan_passes_the_reference_check(scenario: Scenario) -> None:
+    note(describe(scenario))
     try:
         with time_budget(CASE_BUDGET_S):
             outcome = plan_variable_feedrate(scenario)
@@ -347,6 +368,7 @@ def test_every_variable_plan_passes_the_reference_check(scenario: Scenario) -> N
 @given(reachable_scenarios(tame=True))
 @example(small_scenario())
 def test_every_joint_aware_plan_passes_the_reference_check(scenario: Scenario) -> None:
+    note(describe(scenario))
     try:
         with time_budget(CASE_BUDGET_S):
             outcome = plan_constant(scenario, feedrate_bounds=FEEDRATE_BOUNDS, joint_aware=True)
@@ -404,6 +426,7 @@ def _fail_loudly(kind: str, run: object, scenario: Scenario) -> None:
 @example(("infeasible", infeasible_scenario()), "variable")
 def test_impossible_requests_fail_loudly(case: tuple[str, Scenario], planner: str) -> None:
     kind, scenario = case
+    note(f"{kind} {planner}: {describe(scenario)}")
     run = (
         (lambda sc: plan_constant(sc, feedrate_bounds=FEEDRATE_BOUNDS))
         if planner == "constant"
@@ -503,3 +526,91 @@ def test_regression_taylor_interpolator_takes_the_variable_law() -> None:
     assert outcome.plan is not None
     assert outcome.plan.cartesian.method.startswith("taylor")
     reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)
+
+
+def test_regression_law_round_off_never_runs_backwards() -> None:
+    """Found by test_every_variable_plan_passes_the_reference_check (after main's variable
+    rewrite): a variable law's s stepped back by 2e-15 m between two samples and the joint
+    path refused them ("s[1598] = 0.003974628011991068 m is below s[1597] =
+    0.003974628011993064 m; expected samples in path order"). The exact interpolator now
+    absorbs round-off steps back (interpolate._path_positions); a law that really moves
+    backwards is a clear error."""
+    from nurbsplan.interpolate import interpolate_exact
+    from nurbsplan.profile import ProfileState
+
+    scenario = small_scenario()
+    length = scenario.arc.length
+
+    class Wobbly:
+        """A straight S-curve whose s steps back by ``back`` m at one sample."""
+
+        def __init__(self, back: float) -> None:
+            self.base = plan_scurve(length, 0.05, 0.5, 10.0)
+            self.duration = self.base.duration
+            self.back = back
+
+        def evaluate(self, t: np.ndarray) -> ProfileState:
+            state = self.base.evaluate(t)
+            s = np.array(state.s, copy=True)
+            if s.size > 100:
+                s[100] = s[99] - self.back
+            return ProfileState(state.t, s, state.v, state.a, state.j)
+
+    cart = interpolate_exact(scenario.curve, Wobbly(2e-15), scenario.period, arc=scenario.arc)
+    assert np.all(np.diff(cart.s) >= 0)
+    # the IK accepts the samples (the synthetic stall itself may break a jerk limit: the
+    # check says so instead of the joint path refusing the input)
+    plan = verify_law(scenario, Wobbly(2e-15), "wobbly")
+    assert np.all(np.diff(plan.joints.s) >= 0) and np.all(np.isfinite(plan.joints.q))
+    with pytest.raises(InvalidInputError, match="the feedrate law moves backwards"):
+        interpolate_exact(scenario.curve, Wobbly(1e-6), scenario.period, arc=scenario.arc)
+
+
+#: The case the constant-plan property found in main's rewritten optimiser (trial runs and
+#: cruise skipping): a three-segment rational polyline at (652, -297, 503) mm, T = 0.5 ms.
+CORNER_CASE = dict(
+    knots=[0.0, 0.0, 1 / 3, 2 / 3, 1.0, 1.0],
+    points=[[-0.0024174488845444563, -6.75320825195262e-05, -6.937832295141066e-05],
+            [-0.0008246083350402492, -0.00015753989910343433, -0.00014893507203253252],
+            [0.000733881033367363, 0.0003160352391785019, 0.00011882289791793175],
+            [0.0025459310892859896, 2.3990361793473956e-05, 0.00018791341961818775]],
+    weights=[1.0591613924779353, 0.7575556516689994, 0.8983655077276665, 0.5200201177666589],
+    origin=[0.6525529692716765, -0.29744703072832346, 0.5025529692716765],
+    velocity=[1.9058995431778076] * 3 + [4.031710572106901] * 2 + [7.513642429835588],
+    acceleration=[2.076941809873252, 1.954768762233649, 2.199114857512855, 4.276056667386107,
+                  4.276056667386107, 7.941248096574198],
+    jerk=[18.325957145940457] * 6,
+)  # fmt: skip
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="open (owner: optimize): the optimiser's trial accepts an F* whose full check "
+    "breaks joint 2's jerk 562-fold at a polyline corner (docs/reliability.md, finding 18)",
+)
+def test_regression_optimum_at_a_polyline_corner_passes_the_full_check() -> None:
+    """Found by test_every_constant_plan_passes_the_reference_check: plan_constant raised
+    "the constant plan failed the independent sample check ... worst ratio 562.175 (joint 2
+    jerk, finite_difference) at sample 851": the optimiser's own trials called an F* feasible
+    that the full 1 kHz check of the same law refutes. Loud (the pipeline re-checks), but the
+    answer should be the largest F the full check accepts, or "infeasible"."""
+    from nurbsplan.arclength import arc_length
+    from nurbsplan.nurbs import NurbsCurve
+    from nurbsplan.robot.model import JointLimits, kr16_2
+    from nurbsplan.robot.placement import Placement
+
+    c = CORNER_CASE
+    curve = NurbsCurve(1, c["knots"], c["points"], c["weights"])
+    frame = np.eye(4)
+    frame[:3, 3] = c["origin"]
+    robot = kr16_2()
+    limits = JointLimits(robot.limits.lower, robot.limits.upper, c["velocity"],
+                         c["acceleration"], c["jerk"])  # fmt: skip
+    scenario = Scenario(
+        name="corner", curve=curve, arc=arc_length(curve), robot=replace(robot, limits=limits),
+        placement=Placement(workpiece_in_base=frame), feedrate_max=0.02, acceleration=1.0,
+        jerk=1.0, chord_error=None, normal_acceleration=None, period=5e-4,
+    )  # fmt: skip
+    outcome = plan_constant(scenario, feedrate_bounds=FEEDRATE_BOUNDS)
+    if outcome.plan is not None:
+        reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)

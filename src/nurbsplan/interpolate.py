@@ -168,6 +168,28 @@ def _law_states(law: FeedrateLaw, period: float) -> ProfileState:
     return law.evaluate(sample_times(law.duration, period))
 
 
+def _path_positions(s_law: FloatArray, length: float) -> FloatArray:
+    """The law's arc lengths on the grid, clamped to ``[0, L]`` and made non-decreasing.
+
+    A law may step back by round-off between samples (a variable-feedrate law's s went from
+    0.003974628011993064 to ...991068 m, 2e-15 m back, and the joint path refused the
+    samples: test_fuzz_pipeline.py::test_regression_law_round_off_never_runs_backwards); such
+    steps, up to ``LAW_LENGTH_RTOL`` of the length, are absorbed. A law that really moves
+    backwards is an error.
+    """
+    s = np.clip(np.asarray(s_law, dtype=float), 0.0, length)
+    if s.size > 1:
+        back = s[:-1] - s[1:]
+        k = int(np.argmax(back))
+        if back[k] > LAW_LENGTH_RTOL * length:
+            raise InvalidInputError(
+                f"the feedrate law moves backwards: s = {s[k + 1]!r} m at sample {k + 1} after "
+                f"{s[k]!r} m at sample {k}; expected a non-decreasing arc length"
+            )
+    result: FloatArray = np.maximum.accumulate(s)
+    return result
+
+
 def _check_law_length(law: FeedrateLaw, length: float) -> None:
     end = float(np.asarray(law.evaluate(np.array([law.duration])).s).reshape(-1)[0])
     if abs(end - length) > LAW_LENGTH_RTOL * length:
@@ -236,7 +258,7 @@ def interpolate_exact(curve: NurbsCurve, law: FeedrateLaw, period: float = 1e-3,
     L, u_max = float(arc.length), curve.domain[1]
     _check_law_length(law, L)
     state = _law_states(law, T)
-    s = np.clip(state.s, 0.0, L)
+    s = _path_positions(state.s, L)
     u = np.asarray(arc.u_of_s(s), dtype=float)
     u_raw = float(u[-1])
     s[-1], u[-1] = L, u_max

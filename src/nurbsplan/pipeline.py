@@ -187,6 +187,10 @@ def plan_constant(
         than returned).
     """
     start = time.perf_counter()
+    if scenario.ik is None or scenario.ik.configuration is None or scenario.ik.seed is None:
+        # one branch for the table's every call (a Scenario built without scenario_from_job:
+        # test_fuzz_pipeline.py::test_regression_joint_6_at_180_degrees)
+        scenario = anchored(scenario)
     upper = min(feedrate_bounds[1], scenario.feedrate_max)
     bounds = (min(feedrate_bounds[0], 0.5 * upper), upper)
     problem = feedrate_problem(

@@ -39,6 +39,8 @@ def format_columns(columns: Mapping[str, np.ndarray]) -> str:
 def read_columns(path: str | Path) -> dict[str, np.ndarray]:
     """Read a numeric CSV with a header line into ``name -> (n,) array``."""
     path = Path(path)
+    if path.is_dir():
+        raise InvalidInputError(f"{path}: is a folder; expected a trajectory file")
     if not path.is_file():
         raise InvalidInputError(f"{path}: no such trajectory file")
     size = path.stat().st_size
@@ -50,7 +52,13 @@ def read_columns(path: str | Path) -> dict[str, np.ndarray]:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise InvalidInputError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    rows = list(csv.reader(io.StringIO(text)))
+    reader = csv.reader(io.StringIO(text))
+    try:
+        rows = list(reader)
+    except csv.Error as exc:  # e.g. a field beyond the csv module's 128 KiB limit
+        raise InvalidInputError(
+            f"{path}: row {reader.line_num}: not a CSV file ({exc})"
+        ) from None
     rows = [row for row in rows if row and not (len(row) == 1 and not row[0].strip())]
     if not rows:
         raise InvalidInputError(f"{path}: empty file; expected a header line and rows")
@@ -103,8 +111,8 @@ def read_joint_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, dict[str, 
     if np.any(steps <= 0):
         bad = int(np.argmax(steps <= 0))
         raise InvalidInputError(
-            f"{path}: row {bad + 3}, column 't_s' = {t[bad + 1]!r}: expected times increasing"
-            f" (previous row has {t[bad]!r})"
+            f"{path}: row {bad + 3}, column 't_s' = {float(t[bad + 1])!r}: expected times "
+            f"increasing (previous row has {float(t[bad])!r})"
         )
     q = np.radians(np.column_stack([columns[name] for name in JOINT_COLUMNS]))
     return t, q, columns

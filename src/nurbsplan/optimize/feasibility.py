@@ -69,9 +69,15 @@ __all__ = [
 ]
 
 
-KNOT_SIDE_RTOL = 1e-11
-"""One-sided limits at a knot are taken this fraction of the parameter domain inside the span:
-the s-derivatives then move by about |q^(4)| 1e-11 |C_u| (picometres), far below TABLE_RTOL."""
+KNOT_SIDE_ULPS = 4
+"""One-sided limits at a knot: the right-hand limit is the value at the knot itself (the curve
+evaluates derivatives there from the right), the left-hand one is taken this many ulps of u
+below it. The point then moves by ``KNOT_SIDE_ULPS ulp(u) |C_u|`` (1e-13 m even for a span
+traversed at |C_u| = 100 m), so the node's value belongs to its s to round-off. A nudge
+proportional to the domain (1e-11 of it, the first version) moved a short span's point by
+nanometres (1.75e-9 m on a span with |C_u| = 175 m), an offset the table's refinement turned
+into a second-derivative error growing as 1/h (regression test
+``test_fuzz_pipeline.py::test_regression_table_converges_next_to_a_fast_span``)."""
 
 @dataclass(frozen=True)
 class FeedrateProblem:
@@ -245,8 +251,6 @@ def feedrate_problem(
         raise InvalidInputError(f"period is {period!r}; expected a finite period > 0 (s)")
     arc = arc if arc is not None else arc_length(curve)
     knots = np.asarray(curve.breakpoints, dtype=float)[1:-1]
-    u_lo, u_hi = curve.domain
-    nudge = KNOT_SIDE_RTOL * (u_hi - u_lo)
     s_breaks = np.asarray(arc.s_of_u(knots), dtype=float) if knots.size else np.zeros(0)
 
     def source(s: Array, side: Array) -> tuple[Array, Array, Array, Array]:
@@ -255,7 +259,8 @@ def feedrate_problem(
         at = np.flatnonzero(np.isin(s, s_breaks) & (side != 0))
         if at.size:
             k = np.searchsorted(s_breaks, s[at])
-            u[at] = knots[k] + side[at] * nudge
+            below = knots[k] - KNOT_SIDE_ULPS * np.spacing(knots[k])
+            u[at] = np.where(side[at] < 0, below, knots[k])
         c = curve_derivatives_s(curve, u, order=4)
         path = joint_path_from_points(
             robot, placement, s, c[0], c[1], c[2], c[3], c[4], options=options

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.interpolate import check_sample_count
 from nurbsplan.limits import QUANTITIES as LIMIT_QUANTITIES
 from nurbsplan.limits import check_limits
 from nurbsplan.profile import SCurveProfile
@@ -147,7 +148,12 @@ GRID_RTOL = 1e-9
 
 
 def grid_size(duration: float, period: float) -> int:
-    """Samples N = ceil(duration / T - GRID_RTOL) + 1 on the grid of a motion of ``duration``."""
+    """Samples N = ceil(duration / T - GRID_RTOL) + 1 on the grid of a motion of ``duration``.
+
+    Raises :class:`~nurbsplan.errors.InvalidInputError` beyond
+    :data:`nurbsplan.interpolate.MAX_SAMPLES` (before ``ceil``: the ratio may be inf).
+    """
+    check_sample_count(duration / period + 1.0, duration, period)
     return int(np.ceil(duration / period - GRID_RTOL)) + 1
 
 

@@ -208,8 +208,9 @@ def curve_derivatives_s(curve: NurbsCurve, u: ArrayLike, order: int = 3) -> list
     if stalled.size:
         k = int(stalled[0])
         raise InvalidInputError(
-            f"the curve's parameter speed |C'(u)| is {float(sig[k])!r} at u = {float(np.ravel(u)[k])!r}"
-            " (coincident control points?); expected a regular curve (|C'(u)| > 0) for "
+            f"the curve's parameter speed |C'(u)| is {float(sig[k])!r} at "
+            f"u = {float(np.ravel(u)[k])!r} (coincident control points?); expected a regular "
+            "curve (|C'(u)| > 0) for "
             "arc-length derivatives"
         )
     sig1 = g1 / (2.0 * sig)
