@@ -583,12 +583,10 @@ CORNER_CASE = dict(
 )  # fmt: skip
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="open (owner: optimize): the optimiser's trial accepts an F* whose full check "
-    "breaks joint 2's jerk 562-fold at a polyline corner (docs/reliability.md, finding 18)",
-)
 def test_regression_optimum_at_a_polyline_corner_passes_the_full_check() -> None:
+    # Fixed by the lead: the optimiser's cruise bounds assumed the joint-path table C2 at every
+    # break; at a corner (q' jumps) or a C1 knot they now always check the stencils across it
+    # (optimize/cruise.py _kinks), and the table keeps such jumps (path_table.BREAK_JUMP_RTOL).
     """Found by test_every_constant_plan_passes_the_reference_check: plan_constant raised
     "the constant plan failed the independent sample check ... worst ratio 562.175 (joint 2
     jerk, finite_difference) at sample 851": the optimiser's own trials called an F* feasible
