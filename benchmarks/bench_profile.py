@@ -102,20 +102,22 @@ def bench_interpolation(repeat: int) -> None:
     print(f"star: L = {arc.length * 1e3:.4f} mm, duration {law.duration:.6f} s, {n} samples, "
           f"arc-length table {t_arc * 1e3:.1f} ms")
     t_exact = best_of(repeat, lambda: interpolate_exact(curve, law, 1e-3, arc=arc))
-    t_taylor = best_of(repeat, lambda: interpolate_taylor(curve, law, 1e-3, correction=True))
-    t_plain = best_of(repeat, lambda: interpolate_taylor(curve, law, 1e-3, correction=False))
-    for name, t in (("exact", t_exact), ("taylor", t_taylor), ("taylor-plain", t_plain)):
+    t_taylor = best_of(repeat, lambda: interpolate_taylor(curve, law, 1e-3))
+    t_ft = best_of(repeat, lambda: interpolate_taylor(curve, law, 1e-3, form="farouki-tsai"))
+    t_plain = best_of(repeat, lambda: interpolate_taylor(curve, law, 1e-3, form="plain"))
+    for name, t in (("exact", t_exact), ("taylor", t_taylor), ("taylor-ft", t_ft),
+                    ("taylor-plain", t_plain)):
         print(f"interpolate {name:12s}: {t * 1e3:7.1f} ms ({t / n * 1e6:5.2f} us/sample, "
               f"{law.duration / t:6.0f}x real time)")
 
     state = law.evaluate(sample_times(law.duration, 1e-3))
+    steps = np.diff(np.clip(state.s, 0.0, law.length))
 
     def loop() -> None:
         u = np.zeros(n)
         for k in range(n - 1):
             d = curve.derivatives(min(u[k], 1.0), order=2)
-            u[k + 1] = u[k] + taylor_increment(d[1][None], d[2][None], state.v[k:k + 1],
-                                               state.a[k:k + 1], 1e-3)[0]
+            u[k + 1] = u[k] + taylor_increment(d[1][None], d[2][None], steps[k:k + 1])[0]
 
     t_loop = best_of(1, loop)
     print(f"taylor block solve vs sample-by-sample loop: {t_taylor * 1e3:.1f} ms vs "

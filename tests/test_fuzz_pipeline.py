@@ -208,6 +208,19 @@ def reference_check(
     if scenario.interpolator == "exact":
         assert_allclose(cart.u, scenario.arc.u_of_s(s), rtol=0, atol=1e-12)
     assert cart.u[-1] == scenario.curve.domain[1]
+    if scenario.interpolator == "taylor":
+        # the Taylor samples are not the law's: what a controller sees along the path is the
+        # backward differences of the commanded arc lengths s(u_k), at rest before and after
+        # (s(u) is good to 1e-12 m: that noise over T^m is allowed on top of LIMIT_RTOL)
+        s_cmd = scenario.arc.s_of_u(cart.u)[:, None]
+        path_bounds = (scenario.feedrate_max, acceleration, jerk)
+        for k, (diff, bound) in enumerate(zip(_backward_differences(s_cmd, period),
+                                              path_bounds, strict=True)):  # fmt: skip
+            noise = 2.0 ** (k + 1) * 1e-12 / period ** (k + 1) / bound
+            assert np.max(np.abs(diff)) / bound <= 1 + LIMIT_RTOL + noise, (
+                f"tangential quantity {k + 1} of the Taylor samples: ratio "
+                f"{np.max(np.abs(diff)) / bound:.9g}"
+            )
     point = scenario.curve.evaluate(cart.u)
     assert_allclose(cart.position, point, rtol=0, atol=POINT_ATOL_M)
 
@@ -268,12 +281,12 @@ def _outcome_of(error: BaseException | None) -> str:
 
 def _allowed_on_reachable(error: NurbsplanError, scenario: Scenario) -> bool:
     if isinstance(error, InfeasibleError) and "failed the independent sample check" in str(error):
-        # The pipeline's safety net caught a plan its planner called feasible: loud, and two
-        # known causes (docs/reliability.md, findings 4 and 18): the Taylor samples drift from
-        # the exact path the plan was made on, and the optimiser's trials miss a polyline
-        # corner (test_regression_optimum_at_a_polyline_corner_passes_the_full_check).
+        # The pipeline's safety net caught a plan its planner called feasible: loud, and one
+        # known cause (docs/reliability.md, finding 18): the optimiser's trials miss a polyline
+        # corner (test_regression_optimum_at_a_polyline_corner_passes_the_full_check). The
+        # Taylor interpolator (finding 4) is no longer a cause: its plans are slowed to pass.
         event(f"safety net ({scenario.interpolator}, degree {scenario.curve.degree})")
-        return scenario.interpolator == "taylor" or scenario.curve.degree == 1 or any(
+        return scenario.curve.degree == 1 or any(
             int(m) >= scenario.curve.degree
             for m in np.unique(scenario.curve.knots[1:-1], return_counts=True)[1]
         )
@@ -496,13 +509,15 @@ def test_regression_taylor_joints_are_the_ik_of_the_commanded_points() -> None:
     1.2e-8 m. verify_law solved the IK at u(s(t_k)) (the law's exact arc length) instead of
     at the Taylor interpolator's u_k, so the trajectory it checked was not the one commanded
     (they differ by the Taylor drift). Fixed in pipeline.verify_law, which now solves the IK
-    at the Cartesian samples (robot.joint_path.joint_trajectory). Here the drift is 1.6 um."""
+    at the Cartesian samples (robot.joint_path.joint_trajectory). The drift was 1.6 um with
+    the Farouki-Tsai form then commanded; with the arc-step form (finding 4) it is 0.12 um at
+    0.2 m/s and T = 4 ms."""
     scenario = replace(small_scenario(), interpolator="taylor", period=4e-3)
-    law = plan_scurve(scenario.arc.length, 0.05, scenario.acceleration, scenario.jerk)
+    law = plan_scurve(scenario.arc.length, 0.2, scenario.acceleration, scenario.jerk)
     plan = verify_law(scenario, law, "constant")
     cart = plan.cartesian
     drift = np.max(np.abs(cart.s - scenario.arc.s_of_u(cart.u)))
-    assert drift > 1000 * IK_ROUNDTRIP_ATOL  # the Taylor drift that exposed the bug
+    assert drift > 100 * IK_ROUNDTRIP_ATOL  # the Taylor drift that exposed the bug
     frame_w = scenario.placement.workpiece_in_base
     commanded = cart.position @ frame_w[:3, :3].T + frame_w[:3, 3]
     position, _ = tcp_from_joints(scenario, plan.joints.q)
@@ -514,16 +529,14 @@ def test_regression_taylor_interpolator_takes_the_variable_law() -> None:
     interpolator, ``verify_law`` crashed with TypeError ("only 0-dimensional arrays can be
     converted to Python scalars") on every feasible variable plan (interpolate_taylor calls
     ``float(law.evaluate(law.duration).s)``); fixed in branch 'variable' (shape-preserving
-    evaluate). What remains is loud, not a crash: the plan is made on the exact path, and the
-    Taylor samples' snap to u_max on the last sample can break the jerk limit there
-    (docs/reliability.md, "Findings")."""
+    evaluate). Then the Taylor samples' snap to u_max on the last sample broke the jerk
+    limit there and the plan failed loudly (docs/reliability.md, finding 4); now the end miss
+    is spread, the arc-step form is commanded and a plan the drift takes past a limit is
+    slowed until it passes."""
     scenario = replace(small_scenario(), interpolator="taylor")
-    try:
-        outcome = plan_variable_feedrate(scenario)
-    except InfeasibleError as error:
-        assert "failed the independent sample check" in str(error)
-        return
-    assert outcome.plan is not None
+    outcome = plan_variable_feedrate(scenario)
+    assert outcome.plan is not None and outcome.plan.feasible
+    assert 1.0 <= outcome.plan.slowdown <= 1.05
     assert outcome.plan.cartesian.method.startswith("taylor")
     reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)
 

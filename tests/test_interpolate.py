@@ -45,10 +45,22 @@ def star_exact() -> CartesianTrajectory:
     return interpolate_exact(curve, law, T, arc=arc)
 
 
+TAYLOR_FORMS = ("arc-step", "farouki-tsai", "plain")
+
+
 @cache
-def star_taylor(correction: bool = True) -> CartesianTrajectory:
+def star_taylor(form: str = "arc-step", spread_end: bool = True) -> CartesianTrajectory:
     curve, _, law = star_case()
-    return interpolate_taylor(curve, law, T, correction=correction)
+    return interpolate_taylor(curve, law, T, form=form, spread_end=spread_end)
+
+
+def commanded_jerk(curve_arc: ArcLength, trajectory: CartesianTrajectory) -> np.ndarray:
+    """Third backward differences of the commanded arc length s(u_k) / T^3, at rest before
+    and after (what a controller fed the samples sees along the path), m/s^3."""
+    s = curve_arc.s_of_u(trajectory.u)
+    padded = np.concatenate([np.full(3, s[0]), s, np.full(3, s[-1])])
+    result: np.ndarray = np.diff(padded, 3) / trajectory.period**3
+    return result
 
 
 def line() -> NurbsCurve:
@@ -83,7 +95,7 @@ def test_sample_times_rejects_bad_input(duration: float, period: float, pattern:
 
 def test_both_interpolators_end_exactly_at_the_curve_end() -> None:
     curve, arc, law = star_case()
-    for trajectory in (star_exact(), star_taylor(True), star_taylor(False)):
+    for trajectory in (star_exact(), *(star_taylor(form) for form in TAYLOR_FORMS)):
         n = math.ceil(law.duration / T) + 1
         assert trajectory.t.shape == trajectory.u.shape == trajectory.s.shape == (n,)
         assert trajectory.position.shape == (n, 3)
@@ -151,38 +163,98 @@ def test_exact_derivatives_decompose_along_the_tangent() -> None:
     assert_allclose(np.linalg.norm(tr.velocity, axis=1), law.evaluate(tr.t).v, rtol=1e-14)
 
 
-def test_taylor_block_solve_equals_a_naive_sequential_loop() -> None:
+@pytest.mark.parametrize("form", TAYLOR_FORMS)
+def test_taylor_block_solve_equals_a_naive_sequential_loop(form: str) -> None:
     curve, _, law = star_case()
     state = law.evaluate(sample_times(law.duration, T))
+    vt = state.v[:-1] * T
+    step = {"arc-step": np.diff(np.clip(state.s, 0.0, law.length)),
+            "farouki-tsai": vt + 0.5 * state.a[:-1] * T * T, "plain": vt}[form]  # fmt: skip
+    delta = step if form == "arc-step" else vt
     u = np.zeros(state.t.size)
     for k in range(u.size - 1):
         d = curve.derivatives(min(u[k], 1.0), order=2)
-        dv = taylor_increment(d[1][None], d[2][None], state.v[k:k + 1], state.a[k:k + 1], T)
-        u[k + 1] = u[k] + dv[0]
-    got = star_taylor(True)
+        sigma2 = float(d[1] @ d[1])  # the formula written out, not taylor_increment
+        u[k + 1] = (u[k] + step[k] / math.sqrt(sigma2)
+                    - delta[k] ** 2 * float(d[1] @ d[2]) / (2.0 * sigma2 * sigma2))
+    got = star_taylor(form, spread_end=False)
     # Same recursion, different summation order: at most one rounding (eps) per step.
     atol = u.size * np.finfo(float).eps
     assert_allclose(got.u[:-1], np.minimum(u[:-1], 1.0), rtol=0, atol=atol)
     assert abs(got.u_end_unsnapped - u[-1]) < atol
 
 
-def test_taylor_fluctuation_is_reported_and_concentrates_at_the_tips() -> None:
+@pytest.mark.parametrize("form", TAYLOR_FORMS)
+def test_taylor_end_miss_is_spread_in_proportion_to_the_commanded_arc_length(form: str) -> None:
+    raw, spread = star_taylor(form, spread_end=False), star_taylor(form)
+    assert raw.u_end_unsnapped == spread.u_end_unsnapped
+    assert 1e-8 < 1.0 - raw.u_end_unsnapped < 1e-4  # a real miss: it falls short of u = 1
+    # In arc length (the table, not the interpolator's first-order formula): the spread
+    # moves sample k by miss * s_k / L, to s(u)'s 1e-12 m plus the first-order conversion's
+    # error (the miss times |C'|'s relative change over it, 5e-5 of the miss measured).
+    _, arc, _ = star_case()
+    miss_s = arc.length - arc.s_of_u(raw.u_end_unsnapped)
+    # (Samples clipped at u = 1 excepted: the Farouki-Tsai step V T + A T^2/2 turns negative
+    # next to rest, its last step goes back 2 nm, and its spread next-to-last sample lands
+    # past u = 1.)
+    inside = spread.u[:-1] < 1.0
+    moved = arc.s_of_u(spread.u[:-1]) - arc.s_of_u(raw.u[:-1])
+    assert_allclose(moved[inside], (miss_s * raw.s[:-1] / raw.s[-1])[inside], rtol=0,
+                    atol=3e-12 + 1e-4 * abs(miss_s))
+    assert np.count_nonzero(~inside) <= 2
+    assert spread.u[-1] == 1.0 and raw.u[-2] < 1.0
+
+
+def test_snapping_the_end_miss_breaks_the_jerk_and_the_spread_does_not() -> None:
+    """docs/reliability.md finding 4. Snapping the arc-step recursion's 0.46 um end miss onto
+    the last sample is a third difference of 0.46 um / T^3 (23 J_m); spread in proportion to
+    the commanded arc length it scales the law by 1 + miss/L (8e-7 on the star)."""
+    curve, arc, law = star_case()
+    exact = np.max(np.abs(commanded_jerk(arc, star_exact())))
+    # the law's own samples: an average of its jerk (plus the s(u(s)) round trip, 1e-12 m)
+    assert exact <= J * (1 + 1e-7)
+    snapped = star_taylor("arc-step", spread_end=False)
+    spread = star_taylor("arc-step")
+    miss_s = arc.length - arc.s_of_u(snapped.u[-2]) - (law.length - snapped.s[-2])
+    assert np.max(np.abs(commanded_jerk(arc, snapped))) > 10 * J
+    bound = J * (1 + abs(miss_s) / arc.length) * (1 + 1e-7)
+    assert np.max(np.abs(commanded_jerk(arc, spread))) <= bound
+
+
+def test_farouki_tsai_form_drops_the_jerk_term_and_breaks_the_sampled_jerk() -> None:
+    """Why the pipeline commands the arc-step form: the Farouki-Tsai expansion misses the
+    law's J T^3/6 per step, and its sampled jerk exceeds J_m next to the law's jerk switches
+    (1.099 J_m inside the motion, 1.298 J_m where the law stops between two samples, at
+    F = 89.035 mm/s). The plain form's steps V_k T are the law's increments half a period
+    late (to second order): its sampled jerk keeps J_m, and it lags instead."""
+    _, arc, law = star_case()
+    jerk = np.abs(commanded_jerk(arc, star_taylor("farouki-tsai")))
+    inside = jerk[: -10]
+    print(f"farouki-tsai: max sampled jerk / J_m inside {inside.max() / J:.4f}, "
+          f"overall {jerk.max() / J:.4f}")
+    assert inside.max() > 1.05 * J
+    assert jerk.max() > 1.2 * J
+    plain = np.abs(commanded_jerk(arc, star_taylor("plain")))
+    assert plain.max() <= J * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("form", TAYLOR_FORMS)
+def test_taylor_fluctuation_is_reported_and_concentrates_at_the_tips(form: str) -> None:
     curve, arc, _ = star_case()
     exact = interpolation_quality(curve, star_exact(), arc)
-    for correction in (True, False):
-        q = interpolation_quality(curve, star_taylor(correction), arc)
-        print(f"taylor correction={correction}: cruise max |fluctuation| "
-              f"{q.max_abs_fluctuation_cruise:.3e}, moving max {q.max_abs_fluctuation:.3e} "
-              f"at chord {q.worst_chord}, end miss {q.end_miss:.3e} m")
-        # Measured, not bounded: the Taylor truncation adds to the chord-vs-arc shortfall.
-        assert q.max_abs_fluctuation_cruise > exact.max_abs_fluctuation_cruise
-        assert q.max_abs_fluctuation > q.max_abs_fluctuation_cruise
-        # In cruise its largest fluctuations sit where the curvature peaks (R ~ 7 mm).
-        idx = np.flatnonzero(q.cruise)
-        worst = idx[np.argsort(-np.abs(q.fluctuation[idx]))[:20]]
-        kappa = curvature(curve, star_taylor(correction).u[worst])
-        assert np.all(kappa > 0.9 * curvature(curve, np.linspace(0, 1, 20001)).max())
-        assert q.end_miss < 0.0  # it falls short of the end before the snap
+    q = interpolation_quality(curve, star_taylor(form, spread_end=False), arc)
+    print(f"taylor {form}: cruise max |fluctuation| {q.max_abs_fluctuation_cruise:.3e}, "
+          f"moving max {q.max_abs_fluctuation:.3e} at chord {q.worst_chord}, end miss "
+          f"{q.end_miss:.3e} m")
+    # Measured, not bounded: the Taylor truncation adds to the chord-vs-arc shortfall.
+    assert q.max_abs_fluctuation_cruise > exact.max_abs_fluctuation_cruise
+    assert q.max_abs_fluctuation >= q.max_abs_fluctuation_cruise
+    # In cruise its largest fluctuations sit where the curvature peaks (R ~ 7 mm).
+    idx = np.flatnonzero(q.cruise)
+    worst = idx[np.argsort(-np.abs(q.fluctuation[idx]))[:20]]
+    kappa = curvature(curve, star_taylor(form).u[worst])
+    assert np.all(kappa > 0.9 * curvature(curve, np.linspace(0, 1, 20001)).max())
+    assert q.end_miss < 0.0  # it falls short of the end
 
 
 def test_line_exact_interpolation_is_exact() -> None:
@@ -200,20 +272,35 @@ def test_line_exact_interpolation_is_exact() -> None:
 
 
 def test_line_taylor_is_the_closed_form_sum() -> None:
-    # On a uniformly parametrised line the recursion is u_k = sum_i (V_i T + A_i T^2/2)/|C'|
-    # exactly; in cruise each step is exactly the commanded F T.
+    # On a uniformly parametrised line the recursion is u_k = sum_i Delta_i / |C'| exactly
+    # (C'' = 0); in cruise each step is exactly the commanded F T; the arc-step form is the
+    # law itself.
     curve = line()
     law = plan_scurve(0.5, 0.2, 2.0, 100.0)
     state = law.evaluate(sample_times(law.duration, T))
-    for correction in (True, False):
-        tr = interpolate_taylor(curve, law, T, correction)
-        step = state.v * T + (0.5 * state.a * T * T if correction else 0.0)
-        u = np.concatenate(([0.0], np.cumsum(step[:-1]))) / 0.5
+    steps = {"arc-step": np.diff(np.clip(state.s, 0.0, 0.5)),
+             "farouki-tsai": state.v[:-1] * T + 0.5 * state.a[:-1] * T * T,
+             "plain": state.v[:-1] * T}  # fmt: skip
+    for form, step in steps.items():
+        tr = interpolate_taylor(curve, law, T, form=form, spread_end=False)
+        u = np.concatenate(([0.0], np.cumsum(step))) / 0.5
         # One rounding per step at most (the solve sums block by block).
         atol = u.size * np.finfo(float).eps
         assert_allclose(tr.u[:-1], np.minimum(u[:-1], 1.0), rtol=0, atol=atol)
         q = interpolation_quality(curve, tr)
         assert_allclose(q.chord_speed[q.cruise], 0.2, rtol=1e-11)
+    tr = interpolate_taylor(curve, law, T)
+    assert abs(tr.u_end_unsnapped - 1.0) < 1e-12
+    assert_allclose(tr.u, np.clip(state.s, 0.0, 0.5) / 0.5, rtol=0, atol=tr.u.size * 1e-16)
+
+
+def test_taylor_rejects_an_unknown_form_and_a_law_of_the_wrong_length() -> None:
+    curve = line()
+    law = plan_scurve(0.4, 0.2, 2.0, 100.0)
+    with pytest.raises(InvalidInputError, match=r"form = 'cubic'; expected one of 'arc-step'"):
+        interpolate_taylor(curve, law, T, form="cubic")
+    with pytest.raises(InvalidInputError, match=r"ends at s = 0.4 m but the curve is 0.5"):
+        interpolate_taylor(curve, law, T, arc=arc_length(curve))
 
 
 @dataclass(frozen=True)
@@ -245,8 +332,9 @@ def test_any_feedrate_law_is_accepted_and_lengths_must_agree() -> None:
 
 
 def test_trajectory_is_frozen() -> None:
-    tr = star_taylor(True)
-    assert tr.velocity is None and tr.method == "taylor" and star_taylor(False).method == \
-        "taylor-plain"
+    tr = star_taylor()
+    assert tr.velocity is None and tr.method == "taylor"
+    assert star_taylor("farouki-tsai").method == "taylor-ft"
+    assert star_taylor("plain").method == "taylor-plain"
     with pytest.raises(ValueError, match="read-only"):
         tr.u[0] = 1.0

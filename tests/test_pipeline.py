@@ -44,3 +44,29 @@ def test_joint_aware_plan_stays_inside_the_tangential_limits() -> None:
     assert plan.path_limits["acceleration"] <= scenario.acceleration
     assert plan.path_limits["jerk"] <= scenario.jerk
     assert plan.feasible
+
+
+def test_taylor_plans_of_the_paper_star_pass_after_a_measured_slowdown() -> None:
+    """docs/reliability.md finding 4: the paper's star with the Taylor interpolator. The
+    constant optimum sits on its A3 jerk limit; the arc-step recursion's drift (0.46 um at the
+    end) takes it past by ~1e-5 and the pipeline slows it by that much; the variable plan
+    crosses knots at up to 0.4 m/s, where the truncation's jump is larger (a 2.2 % slowdown
+    measured). Both are verified on their own Taylor samples."""
+    from dataclasses import replace
+
+    from nurbsplan.scenario import paper_scenario
+
+    scenario = replace(paper_scenario(), interpolator="taylor")
+    constant = pipeline.plan_constant(scenario)
+    assert constant.plan is not None and constant.plan.feasible
+    assert constant.plan.cartesian.method == "taylor"
+    assert 1.0 < constant.plan.slowdown < 1.001
+    assert constant.plan.duration == pytest.approx(
+        constant.result.duration * constant.plan.slowdown, rel=1e-12)
+    variable = pipeline.plan_variable_feedrate(scenario)
+    assert variable.plan is not None and variable.plan.feasible
+    assert 1.0 < variable.plan.slowdown < pipeline.TAYLOR_MAX_SLOWDOWN
+    assert variable.plan.duration < 0.6 * constant.plan.duration
+    for plan in (constant.plan, variable.plan):
+        assert plan.path_tolerance == pipeline.LIMIT_RTOL
+        assert max(plan.path_ratio.values()) <= 1 + pipeline.LIMIT_RTOL

@@ -14,6 +14,7 @@ from nurbsplan.errors import InvalidInputError
 from nurbsplan.profile import (
     ProfileState,
     SCurveProfile,
+    TimeScaledLaw,
     _peak_excess,
     _solve_excess,
     _two_ramp_distance,
@@ -330,3 +331,28 @@ def test_regression_s_never_passes_the_length_before_the_end() -> None:
     s = profile.evaluate(t).s
     assert np.all(np.diff(s) >= 0.0)
     assert np.all(s <= 0.25)
+
+
+@pytest.mark.parametrize("factor", [1.0, 1.0000125, 1.0224, 3.0])
+def test_time_scaled_law_is_the_s_curve_with_scaled_limits(factor: float) -> None:
+    # Oracle: an S-curve played `factor` times slower is the S-curve of F/f, A/f^2, J/f^3.
+    length, F, A, J = 0.3, 0.2, 1.5, 40.0
+    slowed = TimeScaledLaw(plan_scurve(length, F, A, J), factor)
+    direct = plan_scurve(length, F / factor, A / factor**2, J / factor**3)
+    assert slowed.duration == pytest.approx(direct.duration, rel=1e-12)
+    t = np.linspace(-0.1, slowed.duration + 0.1, 2001)
+    got, want = slowed.evaluate(t), direct.evaluate(t)
+    assert_allclose(got.t, t, rtol=0, atol=0)
+    # (the jerk jumps at the phase switches: compare it away from them)
+    away = np.min(np.abs(t[:, None] - np.asarray(direct.t)[None, :]), axis=1) > 1e-9
+    for name, scale in (("s", length), ("v", F), ("a", A), ("j", J)):
+        keep = away if name == "j" else slice(None)
+        assert_allclose(getattr(got, name)[keep], getattr(want, name)[keep], rtol=0,
+                        atol=1e-9 * scale)
+
+
+def test_time_scaled_law_rejects_a_bad_factor() -> None:
+    law = plan_scurve(0.3, 0.2, 1.5, 40.0)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(InvalidInputError, match=r"factor = .*; expected a finite value > 0"):
+            TimeScaledLaw(law, bad)

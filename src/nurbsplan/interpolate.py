@@ -6,24 +6,43 @@ docs/architecture.md) into tool positions on the uniform grid ``t_k = k T``:
 - :func:`interpolate_exact`: ``u_k = u(s(t_k))`` through the curve's arc-length inverse, with
   the tool point's velocity, acceleration and jerk vectors by the chain rule (what the IK stage
   differentiates);
-- :func:`interpolate_taylor`: the paper's second-order Taylor recursion (its reference [6])
+- :func:`interpolate_taylor`: the paper's second-order Taylor recursion (its reference [6]),
+  in one of three forms (``form``):
 
-  .. math::  u_{k+1} = u_k + \\frac{V_k T + A_k T^2/2}{|C'(u_k)|}
-             - \\frac{(V_k T)^2 \\, (C' \\cdot C'')}{2 |C'(u_k)|^4}
+  .. math::  u_{k+1} = u_k + \\frac{\\Delta_k}{|C'(u_k)|}
+             - \\frac{\\delta_k^2 \\, (C' \\cdot C'')}{2 |C'(u_k)|^4}
 
-  with ``V_k, A_k`` the commanded feedrate and tangential acceleration at ``t_k``. The
-  ``A_k T^2/2`` term is Farouki and Tsai's correction ("Accurate interpolation ...", 2001); the
-  plain form (``correction=False``) drops it.
+  - ``"arc-step"`` (default, what the pipeline commands): ``Delta_k = delta_k = s(t_{k+1}) -
+    s(t_k)``, the law's own arc increment over the period: the expansion of ``u(s)``;
+  - ``"farouki-tsai"``: ``Delta_k = V_k T + A_k T^2/2``, ``delta_k = V_k T`` with the commanded
+    feedrate and tangential acceleration at ``t_k`` (Farouki and Tsai, "Accurate
+    interpolation ...", 2001): the expansion in time;
+  - ``"plain"``: ``Delta_k = delta_k = V_k T``.
+
+  The Farouki-Tsai form drops the law's ``J T^3/6`` (and higher) terms from every step, so
+  its sampled motion is not the law's: on the paper's star the third difference of the
+  commanded arc length reaches 1.10 to 1.12 J_m next to the jerk switches and 1.30 to 1.34 J_m
+  at the end, where the law stops between two samples; no plan built on it keeps its jerk limit
+  at every sample (tests/test_interpolate.py). The plain form's steps are the law's increments
+  half a period late to second order (it lags; its sampled jerk keeps J_m). The arc-step form
+  keeps the law's increments; only the geometric truncation of the expansion remains.
 
 Both end exactly at ``u = u_max`` on the last sample; the parameter the interpolator had reached
-there before the snap is kept (``u_end_unsnapped``) so that the end-point miss can be reported
-(:mod:`nurbsplan.quality`).
+there on its own is kept (``u_end_unsnapped``) so that the end-point miss can be reported
+(:mod:`nurbsplan.quality`). The exact interpolator's miss is round-off and is set on the last
+sample. The Taylor recursion's miss ``m = (u_max - u_raw) |C'(u_raw)|`` (its accumulated
+drift in arc length, 0.45 um for the arc-step form on the paper's star) is *spread* along the
+motion in proportion to the commanded arc length, ``u_k += m (s_k / L) / |C'(u_k)|``: a jump
+of the miss on the last sample alone is a third difference of ``m / T^3`` (22 J_m on the
+star, and 11.8 times the KR 16-2's joint-2 jerk limit: docs/reliability.md finding 4), while
+the spread scales the commanded motion by ``1 + m / L`` (8e-7 on the star) to first order,
+and moves nothing where the law is at rest.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -85,9 +104,11 @@ class CartesianTrajectory:
         Analytic derivatives of the tool point (m/s, m/s^2, m/s^3); exact interpolator only.
     period : float, s
     method : str
-        ``"exact"``, ``"taylor"`` (with Farouki-Tsai's term) or ``"taylor-plain"``.
+        ``"exact"``, or the Taylor form's name (:data:`TAYLOR_FORMS`): ``"taylor"`` (arc-step),
+        ``"taylor-ft"``, ``"taylor-plain"``.
     u_end_unsnapped : float
-        Parameter reached on the last sample before it was set to ``u_max``.
+        Parameter the interpolator reached on the last sample by itself, before the end miss
+        was spread (Taylor) or set (exact) so that ``u[-1] = u_max``.
     """
 
     t: FloatArray
@@ -272,19 +293,18 @@ def interpolate_exact(curve: NurbsCurve, law: FeedrateLaw, period: float = 1e-3,
                                acceleration, jerk, T, "exact", u_raw)
 
 
-def taylor_increment(d1: FloatArray, d2: FloatArray, v: FloatArray, a: FloatArray,
-                     period: float, correction: bool = True) -> FloatArray:
+def taylor_increment(d1: FloatArray, d2: FloatArray, step: FloatArray,
+                     quadratic: FloatArray | None = None) -> FloatArray:
     """Parameter step of the second-order Taylor interpolator (the module docstring's formula).
 
     Parameters
     ----------
     d1, d2 : ndarray, shape (n, 3)
         ``C'(u_k)``, ``C''(u_k)``.
-    v, a : ndarray, shape (n,)
-        Commanded feedrate (m/s) and tangential acceleration (m/s^2) at ``t_k``.
-    period : float, s
-    correction : bool
-        Include Farouki and Tsai's ``A_k T^2 / 2`` term.
+    step : ndarray, shape (n,), m
+        The arc increment ``Delta_k`` of each step (:data:`TAYLOR_FORMS`).
+    quadratic : ndarray, shape (n,), m, optional
+        ``delta_k`` of the curvature term; ``step`` if not given.
 
     Returns
     -------
@@ -293,20 +313,46 @@ def taylor_increment(d1: FloatArray, d2: FloatArray, v: FloatArray, a: FloatArra
     """
     sigma2 = np.sum(d1 * d1, axis=-1)
     sigma = np.sqrt(sigma2)
-    step = v * period + (0.5 * a * period * period if correction else 0.0)
-    return step / sigma - (v * period) ** 2 * np.sum(d1 * d2, axis=-1) / (2.0 * sigma2 * sigma2)
+    delta = step if quadratic is None else quadratic
+    return step / sigma - delta * delta * np.sum(d1 * d2, axis=-1) / (2.0 * sigma2 * sigma2)
+
+
+#: Forms of the Taylor recursion (the module docstring) and the method names they report.
+TAYLOR_FORMS = {"arc-step": "taylor", "farouki-tsai": "taylor-ft", "plain": "taylor-plain"}
+
+
+def _check_form(form: str) -> None:
+    if form not in TAYLOR_FORMS:
+        raise InvalidInputError(
+            f"form = {form!r}; expected one of {', '.join(map(repr, TAYLOR_FORMS))}"
+        )
+
+
+def taylor_steps(law_state: ProfileState, period: float,
+                 form: str) -> tuple[FloatArray, FloatArray]:
+    """``(Delta_k, delta_k)`` (m) of steps ``k = 0 .. n-2`` for ``form`` (module docstring)."""
+    _check_form(form)
+    v, a = law_state.v[:-1], law_state.a[:-1]
+    if form == "arc-step":
+        step: FloatArray = np.diff(law_state.s)
+        return step, step
+    if form == "farouki-tsai":
+        return v * period + 0.5 * a * period * period, v * period
+    return v * period, v * period
 
 
 def interpolate_taylor(curve: NurbsCurve, law: FeedrateLaw, period: float = 1e-3,
-                       correction: bool = True) -> CartesianTrajectory:
+                       form: str = "arc-step", spread_end: bool = True,
+                       arc: ArcLength | None = None) -> CartesianTrajectory:
     """Second-order Taylor interpolation of the law along the curve (the paper's method).
 
     The recursion is sequential; it is solved block by block (``TAYLOR_BLOCK`` samples) by a
     fixed-point iteration whose every sweep is vectorised, ``u <- u_start + cumsum(du(u))``,
     which converges to the recursion's own values (its Jacobian is strictly lower triangular)
     in a handful of sweeps; a block that has not converged after ``TAYLOR_MAX_SWEEPS`` falls
-    back to the plain loop. Derivatives are taken at ``min(u_k, u_max)``; the reported ``u`` is
-    clipped to ``[u_min, u_max]`` and the last sample is snapped to ``u_max``.
+    back to the plain loop. Derivatives are taken at ``min(u_k, u_max)``. The end miss is then
+    spread over the motion (the module docstring), the reported ``u`` clipped to
+    ``[u_min, u_max]`` and the last sample set to ``u_max`` (a round-off step after the spread).
 
     Parameters
     ----------
@@ -314,8 +360,14 @@ def interpolate_taylor(curve: NurbsCurve, law: FeedrateLaw, period: float = 1e-3
     law : feedrate law
     period : float, s
         Sample period T > 0 (default 1 ms).
-    correction : bool
-        Farouki and Tsai's acceleration term on (default) or the plain form.
+    form : str
+        ``"arc-step"`` (default), ``"farouki-tsai"`` or ``"plain"`` (the module docstring).
+    spread_end : bool
+        Spread the end miss along the motion (default). False snaps it onto the last sample,
+        as a bare recursion does; that jump breaks jerk limits (kept for comparison).
+    arc : ArcLength, optional
+        The curve's arc-length map: when given, the law must end at its length
+        (``LAW_LENGTH_RTOL``), as for :func:`interpolate_exact`.
 
     Returns
     -------
@@ -323,17 +375,22 @@ def interpolate_taylor(curve: NurbsCurve, law: FeedrateLaw, period: float = 1e-3
         ``velocity``, ``acceleration`` and ``jerk`` are None.
     """
     T = _check_period(period)
+    _check_form(form)
+    if arc is not None:
+        _check_law_length(law, float(arc.length))
     state = _law_states(law, T)
+    s_end = float(law.evaluate(law.duration).s)
+    s = _path_positions(state.s, s_end)
+    steps, deltas = taylor_steps(replace(state, s=s), T, form)
     u_min, u_max = curve.domain
-    v, a = state.v, state.a
-    n = v.size
+    n = s.size
     u = np.empty(n)
     u[0] = u_min
     tol = TAYLOR_FIXED_POINT_ULP * np.finfo(float).eps * (u_max - u_min)
 
     def increments(uk: FloatArray, lo: int, hi: int) -> FloatArray:
         _, d1, d2 = _curve_derivatives(curve, np.clip(uk, u_min, u_max), 2)
-        return taylor_increment(d1, d2, v[lo:hi], a[lo:hi], T, correction)
+        return taylor_increment(d1, d2, steps[lo:hi], deltas[lo:hi])
 
     for lo in range(0, n - 1, TAYLOR_BLOCK):
         hi = min(lo + TAYLOR_BLOCK, n - 1)  # this block computes u[lo+1 .. hi]
@@ -352,9 +409,15 @@ def interpolate_taylor(curve: NurbsCurve, law: FeedrateLaw, period: float = 1e-3
                                                                    k, k + 1)[0]
         u[lo + 1:hi + 1] = u_block[1:]
     u_raw = float(u[-1])
+    if spread_end and s_end > 0.0:
+        # the miss in arc length (first order; it is micrometres), spread in proportion to
+        # the commanded arc length and turned into parameter at each sample's own |C'|
+        _, d1_end = _curve_derivatives(curve, np.array([min(u_raw, u_max)]), 1)
+        miss = (u_max - u_raw) * float(np.linalg.norm(d1_end[0]))
+        _, d1 = _curve_derivatives(curve, np.clip(u, u_min, u_max), 1)
+        u = u + miss * (s / s_end) / np.linalg.norm(d1, axis=1)
     u = np.clip(u, u_min, u_max)
     u[-1] = u_max
     position = _curve_derivatives(curve, u, 0)[0]
-    s = np.clip(state.s, 0.0, float(law.evaluate(law.duration).s))
     return CartesianTrajectory(state.t, s, u, position, state.v, state.a, state.j, None, None,
-                               None, T, "taylor" if correction else "taylor-plain", u_raw)
+                               None, T, TAYLOR_FORMS[form], u_raw)

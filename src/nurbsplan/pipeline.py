@@ -17,7 +17,7 @@ Example
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -33,7 +33,7 @@ from nurbsplan.dynamics import (
 from nurbsplan.dynamics.contour import ContourReport, contour_report
 from nurbsplan.errors import InfeasibleError
 from nurbsplan.interpolate import CartesianTrajectory, interpolate_exact, interpolate_taylor
-from nurbsplan.limits import LimitReport, check_limits
+from nurbsplan.limits import LIMIT_RTOL, LimitReport, check_limits
 from nurbsplan.optimize import (
     ConstantFeedrateResult,
     JointAwareResult,
@@ -41,8 +41,12 @@ from nurbsplan.optimize import (
     optimal_constant_feedrate,
     optimal_feedrate_and_limits,
 )
-from nurbsplan.profile import plan_scurve
-from nurbsplan.robot.joint_path import JointTrajectory, joint_trajectory
+from nurbsplan.profile import TimeScaledLaw, plan_scurve
+from nurbsplan.robot.joint_path import (
+    JointTrajectory,
+    finite_difference_derivatives,
+    joint_trajectory,
+)
 from nurbsplan.scenario import Scenario, anchored
 from nurbsplan.variable import (
     PathFunction,
@@ -56,6 +60,15 @@ from nurbsplan.variable.robot_path import robot_limits, robot_path
 #: Sampled tangential feedrate, acceleration and jerk may exceed F_max, A_m, J_m by this
 #: relative amount (round-off of the law's evaluation).
 PATH_LIMIT_RTOL = 1e-9
+
+#: A Taylor-interpolated plan is made on the exact path; the recursion's truncation (its
+#: drift of micrometres, and the steps across knots where the curve's third derivative jumps)
+#: can take a plan at its limit past it: such a plan is slowed in time
+#: (:class:`~nurbsplan.profile.TimeScaledLaw`) until its own samples pass, in at most
+#: ``TAYLOR_SLOWDOWN_ROUNDS`` rounds and by at most ``TAYLOR_MAX_SLOWDOWN`` in all; more than
+#: that is not truncation, and the plan fails loudly (docs/reliability.md, finding 4).
+TAYLOR_MAX_SLOWDOWN = 1.05
+TAYLOR_SLOWDOWN_ROUNDS = 6
 
 #: Uniform grid of the joint path handed to the variable planner (points per metre of path,
 #: and at least this many in all); the planner's own 1 kHz check and :func:`verify_law` use
@@ -80,13 +93,21 @@ class VerifiedPlan:
     report : LimitReport
         Joint limits (position, velocity, acceleration, jerk) at every sample.
     path_ratio : dict
-        Largest ``|v|/F_max``, ``|a|/A_m``, ``|j|/J_m`` over the samples.
+        Largest ``|v|/F_max``, ``|a|/A_m``, ``|j|/J_m`` over the samples: of the law, and for
+        the Taylor interpolator also of the backward differences of the commanded arc
+        lengths ``s(u_k)`` (with standstills before and after, as for the joints).
     path_limits : dict
         The ``feedrate`` (m/s), ``acceleration`` (m/s^2) and ``jerk`` (m/s^3) limits the
         ratios refer to: the scenario's, or the plan's own A_m and J_m for a plan that chose
         them (the joint-aware search, within the user's bounds).
     duration : float
         Machining time (s): the law's duration.
+    path_tolerance : float
+        Relative slack of the path ratios: :data:`PATH_LIMIT_RTOL` for the law's own values,
+        :data:`~nurbsplan.limits.LIMIT_RTOL` (the joints' sample check) when finite differences
+        of Taylor samples count.
+    slowdown : float
+        The time factor a Taylor-interpolated plan was slowed by to pass (1: not slowed).
     """
 
     name: str
@@ -97,13 +118,20 @@ class VerifiedPlan:
     path_ratio: dict[str, float]
     path_limits: dict[str, float]
     duration: float
+    path_tolerance: float = PATH_LIMIT_RTOL
+    slowdown: float = 1.0
 
     @property
     def feasible(self) -> bool:
         """Every joint and tangential limit holds at every sample."""
         return self.report.passed and all(
-            r <= 1 + PATH_LIMIT_RTOL for r in self.path_ratio.values()
+            r <= 1 + self.path_tolerance for r in self.path_ratio.values()
         )
+
+    @property
+    def worst_ratio(self) -> float:
+        """The largest ratio of any limit, joint or path."""
+        return max(self.report.max_ratio, *self.path_ratio.values())
 
     def summary(self) -> str:
         """One line for people."""
@@ -136,9 +164,8 @@ def verify_law(
     ``acceleration`` and ``jerk`` (m/s^2, m/s^3) replace the scenario's A_m and J_m as the
     tangential limits to check, for a plan that chose its own within the user's bounds.
     """
-    interpolate = interpolate_taylor if scenario.interpolator == "taylor" else interpolate_exact
     if scenario.interpolator == "taylor":
-        cartesian = interpolate(scenario.curve, law, scenario.period)
+        cartesian = interpolate_taylor(scenario.curve, law, scenario.period, arc=scenario.arc)
     else:
         cartesian = interpolate_exact(scenario.curve, law, scenario.period, arc=scenario.arc)
     # IK of the commanded points C(u_k), the interpolator's u (for the Taylor interpolator it
@@ -156,9 +183,57 @@ def verify_law(
     }
     values = {"feedrate": cartesian.sd, "acceleration": cartesian.sdd, "jerk": cartesian.sddd}
     path_ratio = {k: float(np.max(np.abs(values[k])) / path_limits[k]) for k in values}
-    return VerifiedPlan(
-        name, law, cartesian, joints, report, path_ratio, path_limits, float(law.duration)
-    )
+    tolerance = PATH_LIMIT_RTOL
+    if scenario.interpolator == "taylor":
+        sampled = _sampled_path_derivatives(scenario, cartesian)
+        for key, value in zip(values, sampled, strict=True):
+            path_ratio[key] = max(path_ratio[key],
+                                  float(np.max(np.abs(value)) / path_limits[key]))
+        tolerance = LIMIT_RTOL
+    return VerifiedPlan(name, law, cartesian, joints, report, path_ratio, path_limits,
+                        float(law.duration), tolerance)
+
+
+def _sampled_path_derivatives(scenario: Scenario,
+                              cartesian: CartesianTrajectory) -> tuple[np.ndarray, ...]:
+    """Backward differences of the commanded arc lengths ``s(u_k)``, at rest before and after
+    (the last sample takes the largest of the stencils that end in the standstill after)."""
+    s = np.asarray(scenario.arc.s_of_u(cartesian.u), dtype=float)[:, None]
+    extended = np.concatenate([s, np.repeat(s[-1:], 3, axis=0)])
+    n = len(s)
+    result = []
+    for d in finite_difference_derivatives(extended, cartesian.period, True):
+        tail = d[n - 1:, 0]
+        column = d[:n, 0].copy()
+        column[-1] = tail[int(np.argmax(np.abs(tail)))]
+        result.append(column)
+    return tuple(result)
+
+
+def verify_slowing(
+    scenario: Scenario,
+    law: Any,
+    name: str,
+    acceleration: float | None = None,
+    jerk: float | None = None,
+) -> VerifiedPlan:
+    """:func:`verify_law`; for the Taylor interpolator, a plan that misses a limit by at most
+    :data:`TAYLOR_MAX_SLOWDOWN` is slowed in time until its samples pass (each round by its
+    worst ratio, which bounds every ratio's drop: velocities scale by 1/factor, accelerations
+    and jerks faster). The result may still be infeasible: the caller decides."""
+    plan = verify_law(scenario, law, name, acceleration, jerk)
+    if scenario.interpolator != "taylor":
+        return plan
+    factor = 1.0
+    for _ in range(TAYLOR_SLOWDOWN_ROUNDS):
+        if plan.feasible:
+            break
+        factor *= plan.worst_ratio * (1.0 + LIMIT_RTOL)
+        if factor > TAYLOR_MAX_SLOWDOWN:
+            break
+        plan = replace(verify_law(scenario, TimeScaledLaw(law, factor), name, acceleration,
+                                  jerk), slowdown=factor)
+    return plan
 
 
 @dataclass(frozen=True, eq=False)
@@ -208,7 +283,7 @@ def plan_constant(
     if result.feasible:
         law = plan_scurve(scenario.arc.length, result.feedrate, scenario.acceleration,
                           scenario.jerk)
-        plan = _require(verify_law(scenario, law, "constant"))
+        plan = _require(verify_slowing(scenario, law, "constant"))
     aware, aware_plan = None, None
     if acceleration_bounds is None:
         acceleration_bounds = (0.1 * scenario.acceleration, scenario.acceleration)
@@ -223,7 +298,7 @@ def plan_constant(
             law = plan_scurve(scenario.arc.length, aware.feedrate, aware.acceleration,
                               aware.jerk)
             aware_plan = _require(
-                verify_law(scenario, law, "joint_aware", aware.acceleration, aware.jerk)
+                verify_slowing(scenario, law, "joint_aware", aware.acceleration, aware.jerk)
             )
     return ConstantOutcome(result, plan, aware, aware_plan, time.perf_counter() - start)
 
@@ -268,7 +343,7 @@ def plan_variable_feedrate(scenario: Scenario) -> VariableOutcome:
         variable_limits(scenario),
         VariableOptions(period=scenario.period),
     )
-    plan = _require(verify_law(scenario, result.law, "variable")) if result.feasible else None
+    plan = _require(verify_slowing(scenario, result.law, "variable")) if result.feasible else None
     return VariableOutcome(result, plan, time.perf_counter() - start)
 
 

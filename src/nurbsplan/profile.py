@@ -370,3 +370,34 @@ def evaluate_profile(profile: SCurveProfile, t: ArrayLike) -> ProfileState:
     a = np.where(outside, 0.0, a)
     j = np.where(outside, 0.0, j)
     return ProfileState(t=tq, s=s, v=v, a=a, j=j)
+
+
+@dataclass(frozen=True, eq=False)
+class TimeScaledLaw:
+    """A feedrate law played ``factor`` times slower: ``s(t) = law.s(t / factor)``.
+
+    Feedrate, tangential acceleration and jerk at a point of the path shrink by ``factor``,
+    ``factor**2`` and ``factor**3``; so do a robot's joint velocities, accelerations and jerks
+    along a fixed path, so a plan slowed by ``factor >= 1`` keeps every limit it kept. The
+    pipeline slows a Taylor-interpolated plan this way until its own samples pass
+    (:func:`nurbsplan.pipeline.verify_law`).
+    """
+
+    law: Any
+    factor: float
+
+    def __post_init__(self) -> None:
+        f = float(self.factor)
+        if not (math.isfinite(f) and f > 0.0):
+            raise InvalidInputError(f"factor = {self.factor!r}; expected a finite value > 0")
+        object.__setattr__(self, "factor", f)
+
+    @property
+    def duration(self) -> float:
+        return float(self.law.duration) * self.factor
+
+    def evaluate(self, t: ArrayLike) -> ProfileState:
+        tt = np.asarray(t, dtype=float)
+        f = self.factor
+        state = self.law.evaluate(tt / f)
+        return ProfileState(tt, state.s, state.v / f, state.a / f**2, state.j / f**3)

@@ -10,6 +10,11 @@ from nurbsplan import __version__
 from nurbsplan.report import html_table, render_report
 
 
+def _slowdown_note(plan: dict[str, Any]) -> str:
+    factor = plan.get("slowdown", 1.0)
+    return "" if factor == 1.0 else f"Taylor samples: slowed {factor - 1:.2e} to pass"
+
+
 def comparison_rows(data: dict[str, Any]) -> list[list[Any]]:
     """Rows ``[quantity, paper, ours, note]`` shared by the report and the terminal table."""
     paper = data["paper"]
@@ -20,7 +25,8 @@ def comparison_rows(data: dict[str, Any]) -> list[list[Any]]:
             rows.append(["constant feedrate F* (mm/s)", paper["feedrate_mm_s"],
                          c["feedrate_mm_s"], f"binding: A{c['binding']['joint']} "
                          f"{c['binding']['quantity']} at s = {c['binding']['s_mm']:.1f} mm"])
-            rows.append(["machining time, constant F* (s)", "-", c["machining_time_s"], ""])
+            rows.append(["machining time, constant F* (s)", "-", c["machining_time_s"],
+                         _slowdown_note(c)])
         else:
             rows.append(["constant feedrate F* (mm/s)", paper["feedrate_mm_s"], "infeasible",
                          c["message"]])
@@ -32,8 +38,9 @@ def comparison_rows(data: dict[str, Any]) -> list[list[Any]]:
     v = data.get("variable")
     if v is not None:
         if "machining_time_s" in v:
-            note = (f"{v['time_ratio_to_constant']:.3f} x constant"
-                    if "time_ratio_to_constant" in v else "")
+            note = "; ".join(filter(None, [
+                f"{v['time_ratio_to_constant']:.3f} x constant"
+                if "time_ratio_to_constant" in v else "", _slowdown_note(v)]))
             rows.append(["machining time, variable feedrate (s)", "-", v["machining_time_s"],
                          note])
         else:

@@ -194,6 +194,7 @@ def _plan_summary(plan: VerifiedPlan) -> dict[str, Any]:
         "binding": _binding(plan),
         "max_ratio": _ratios(plan),
         "path_ratio": {k: _num(v, 9) for k, v in plan.path_ratio.items()},
+        "slowdown": _num(plan.slowdown, 12),
     }
 
 
@@ -240,7 +241,9 @@ def summary(result: RunResult) -> dict[str, Any]:
                                  "evaluations": c.result.evaluations,
                                  "planning_time_s": _num(c.planning_time, 4)}
         if c.plan is not None:
-            entry |= {"feedrate_mm_s": _num(c.result.feedrate * 1e3)} | _plan_summary(c.plan)
+            # the plan's own feedrate: F*, or F* / slowdown for a Taylor plan slowed to pass
+            entry |= {"feedrate_mm_s": _num(c.result.feedrate / c.plan.slowdown * 1e3)
+                      } | _plan_summary(c.plan)
             entry["ratio_just_above"] = (
                 None if c.result.above is None else _num(c.result.above.binding.ratio, 9)
             )
@@ -250,9 +253,11 @@ def summary(result: RunResult) -> dict[str, Any]:
                                   "message": c.joint_aware.message}
             if c.joint_aware_plan is not None:
                 ja |= {
-                    "feedrate_mm_s": _num(c.joint_aware.feedrate * 1e3),
-                    "acceleration_mm_s2": _num(c.joint_aware.acceleration * 1e3),
-                    "jerk_mm_s3": _num(c.joint_aware.jerk * 1e3),
+                    "feedrate_mm_s": _num(c.joint_aware.feedrate / c.joint_aware_plan.slowdown
+                                          * 1e3),
+                    "acceleration_mm_s2": _num(c.joint_aware.acceleration
+                                               / c.joint_aware_plan.slowdown**2 * 1e3),
+                    "jerk_mm_s3": _num(c.joint_aware.jerk / c.joint_aware_plan.slowdown**3 * 1e3),
                 } | _plan_summary(c.joint_aware_plan)
             out["joint_aware"] = ja
     v = result.variable
