@@ -359,3 +359,55 @@ def test_regression_unresolvable_speed_is_a_clear_error_not_a_hang() -> None:
     with pytest.raises(InvalidInputError, match="still unresolved"):
         arc_length(curve)
     assert time.perf_counter() - start < 30.0
+
+
+#: Found by the documented long fuzz run (2026-12-13, test_fuzz_geometry.py::
+#: test_u_of_s_is_monotone_and_inverts_s_of_u, 10,000 cases; docs/reliability.md): a 1 cm
+#: quadratic 0.8 m from the origin with two knot spans of 1e-3 of the domain and weights
+#: 0.2..3.9. Its speed (0.09 .. 23 m per unit of u) was computed as |(A' - w' C) / w| with
+#: |A'| ~ |w' C| ~ 450, cancelling 4 digits, so every sample carried ~5e-14 of noise against
+#: a tolerance of 9e-14: "40434 pieces near u = 0.000192 still unresolved after 28
+#: bisections". The table now measures the speed of the curve moved to its control points'
+#: centre (C' is the same; the cancellation is gone). Values as printed by Hypothesis.
+FAR_FROM_ORIGIN = NurbsCurve(
+    2,
+    [0.0, 0.0, 0.0, 9.97008973e-04, 1.99401795e-03, 1.0, 1.0, 1.0],
+    [[7.99755730e-01, 5.44259804e-03, 8.02711285e-01],
+     [8.01972512e-01, 7.43464981e-03, 8.03012348e-01],
+     [7.94222459e-01, 4.06981408e-04, 8.01752661e-01],
+     [7.94964426e-01, -5.25501115e-03, 8.03891608e-01],
+     [8.06970029e-01, 6.90343949e-04, 7.97044484e-01]],
+    [0.20172546, 0.77642067, 1.26025862, 1.59543339, 3.8616193],
+)  # fmt: skip
+
+
+def test_regression_curve_far_from_the_origin_converges() -> None:
+    curve = FAR_FROM_ORIGIN
+    arc = arc_length(curve)
+    # the same curve at the origin has the same table (translation changes no speed)
+    moved = NurbsCurve(curve.degree, curve.knots, curve.control_points - [0.8, 0.0, 0.8],
+                       curve.weights)
+    assert arc.length == pytest.approx(arc_length(moved).length, rel=1e-13)
+    # QUADPACK span by span on the speed of the moved curve
+    b = curve.breakpoints
+    total = sum(quad(lambda x: float(speed(moved, x)), lo, hi, epsabs=0, epsrel=1e-13,
+                     limit=200)[0] for lo, hi in zip(b[:-1], b[1:], strict=True))
+    assert abs(arc.length - total) <= ARC_LENGTH_RTOL * arc.length
+    s = np.concatenate([[0.0], np.sort(np.random.default_rng(0).uniform(0, arc.length, 300)),
+                        [arc.length]])
+    u = arc.u_of_s(s)
+    assert np.all(np.diff(u) >= 0)
+    gap = speed(curve, u) * np.spacing(u)
+    atol = np.maximum(U_OF_S_ATOL_M, 0.5 * gap) + 4 * np.spacing(arc.length)
+    assert np.all(np.abs(arc.s_of_u(u) - s) <= atol)
+
+
+@needs_extended
+def test_regression_curve_far_from_the_origin_matches_the_extended_reference() -> None:
+    curve = FAR_FROM_ORIGIN
+    arc = arc_length(curve)
+    u = np.concatenate([curve.breakpoints, np.random.default_rng(5).uniform(0.0, 2e-3, 30)])
+    reference, length = extended_s(curve, u)
+    assert abs(arc.length - float(length)) <= ARC_LENGTH_RTOL * float(length)
+    assert_allclose(arc.s_of_u(u), reference.astype(float), rtol=0,
+                    atol=ARC_LENGTH_RTOL * float(length))

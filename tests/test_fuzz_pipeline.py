@@ -510,9 +510,9 @@ def test_regression_taylor_joints_are_the_ik_of_the_commanded_points() -> None:
     at the Taylor interpolator's u_k, so the trajectory it checked was not the one commanded
     (they differ by the Taylor drift). Fixed in pipeline.verify_law, which now solves the IK
     at the Cartesian samples (robot.joint_path.joint_trajectory). The drift was 1.6 um with
-    the Farouki-Tsai form then commanded; with the arc-step form (finding 4) it is 0.12 um at
-    0.2 m/s and T = 4 ms."""
-    scenario = replace(small_scenario(), interpolator="taylor", period=4e-3)
+    the Farouki-Tsai form then commanded; with the arc-step form and its end miss spread
+    (finding 4) it is 0.37 um at 0.2 m/s and T = 8 ms."""
+    scenario = replace(small_scenario(), interpolator="taylor", period=8e-3)
     law = plan_scurve(scenario.arc.length, 0.2, scenario.acceleration, scenario.jerk)
     plan = verify_law(scenario, law, "constant")
     cart = plan.cartesian

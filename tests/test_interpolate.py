@@ -19,7 +19,6 @@ from nurbsplan.interpolate import (
     interpolate_exact,
     interpolate_taylor,
     sample_times,
-    taylor_increment,
 )
 from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.profile import ProfileState, SCurveProfile, plan_scurve
@@ -206,9 +205,9 @@ def test_taylor_end_miss_is_spread_in_proportion_to_the_commanded_arc_length(for
 
 
 def test_snapping_the_end_miss_breaks_the_jerk_and_the_spread_does_not() -> None:
-    """docs/reliability.md finding 4. Snapping the arc-step recursion's 0.46 um end miss onto
-    the last sample is a third difference of 0.46 um / T^3 (23 J_m); spread in proportion to
-    the commanded arc length it scales the law by 1 + miss/L (8e-7 on the star)."""
+    """docs/reliability.md finding 4. Snapping the arc-step recursion's 0.45 um end miss onto
+    the last sample gives third differences up to 2 miss / T^3 (45 J_m measured); spread in
+    proportion to the commanded arc length it scales the law by 1 + miss/L (7.8e-7)."""
     curve, arc, law = star_case()
     exact = np.max(np.abs(commanded_jerk(arc, star_exact())))
     # the law's own samples: an average of its jerk (plus the s(u(s)) round trip, 1e-12 m)

@@ -33,8 +33,9 @@ there on its own is kept (``u_end_unsnapped``) so that the end-point miss can be
 sample. The Taylor recursion's miss ``m = (u_max - u_raw) |C'(u_raw)|`` (its accumulated
 drift in arc length, 0.45 um for the arc-step form on the paper's star) is *spread* along the
 motion in proportion to the commanded arc length, ``u_k += m (s_k / L) / |C'(u_k)|``: a jump
-of the miss on the last sample alone is a third difference of ``m / T^3`` (22 J_m on the
-star, and 11.8 times the KR 16-2's joint-2 jerk limit: docs/reliability.md finding 4), while
+of the miss on the last sample alone puts third differences of up to ``2 m / T^3`` into the
+samples (45 J_m on the star; the first version's snap of the Farouki-Tsai form's 0.126 um was
+11.8 times the KR 16-2's joint-2 jerk limit: docs/reliability.md finding 4), while
 the spread scales the commanded motion by ``1 + m / L`` (8e-7 on the star) to first order,
 and moves nothing where the law is at rest.
 """
