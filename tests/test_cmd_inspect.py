@@ -90,7 +90,7 @@ def test_errors_are_one_line_with_exit_code_2(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
     code, _, err = run(capsys, "inspect", str(tmp_path / "missing.toml"))
-    assert code == 2 and "missing.toml: no such file" in err
+    assert code == 2 and "missing.toml: no such curve file" in err
     (tmp_path / "bad.dxf").write_text("not a drawing")
     code, _, err = run(capsys, "inspect", str(tmp_path / "bad.dxf"))
     assert code == 2 and "not a readable DXF file" in err

@@ -132,7 +132,7 @@ def test_bad_json_gives_a_clear_error(tmp_path: Path, text: str, message: str) -
 
 
 def test_missing_file_and_unknown_suffix(tmp_path: Path) -> None:
-    with pytest.raises(InvalidInputError, match="nothere.toml: no such file"):
+    with pytest.raises(InvalidInputError, match="nothere.toml: no such curve file"):
         read_curve_file(tmp_path / "nothere.toml")
     with pytest.raises(InvalidInputError, match=r"unsupported curve file suffix '\.yaml'"):
         write_curve_file(star(), tmp_path / "star.yaml")

@@ -108,7 +108,7 @@ def test_drawing_without_spline(tmp_path: Path) -> None:
 
 
 def test_missing_empty_and_corrupt_files(tmp_path: Path) -> None:
-    with pytest.raises(InvalidInputError, match="nothere.dxf: no such file"):
+    with pytest.raises(InvalidInputError, match="nothere.dxf: no such DXF file"):
         read_dxf(tmp_path / "nothere.dxf")
     (tmp_path / "empty.dxf").write_bytes(b"")
     with pytest.raises(InvalidInputError, match="empty.dxf: the file is empty"):

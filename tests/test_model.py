@@ -113,7 +113,7 @@ def test_bad_robot_inputs_raise(tmp_path: Path) -> None:
     robot = kr16_2()
     with pytest.raises(InvalidInputError, match="tool_frame 'flange'"):
         load_robot(robot.urdf, robot.opw, robot.limits, tool_frame="flange")
-    with pytest.raises(InvalidInputError, match="cannot be read"):
+    with pytest.raises(InvalidInputError, match="missing.urdf: no such URDF file"):
         load_robot(tmp_path / "missing.urdf", robot.opw, robot.limits)
     with pytest.raises(InvalidInputError, match="opw"):
         load_robot(robot.urdf, {"a1": 0.2}, robot.limits)

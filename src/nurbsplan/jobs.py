@@ -24,6 +24,7 @@ import numpy as np
 
 from nurbsplan.errors import InvalidInputError
 from nurbsplan.io.fields import Table
+from nurbsplan.io.files import read_text_file
 
 #: Largest job file accepted (bytes): a job is a few hundred lines at most.
 MAX_JOB_FILE_BYTES = 1 << 20
@@ -153,20 +154,7 @@ def load_job(path: str | Path) -> JobSpec:
         out of range; the message names the file, the field, the value and the expectation.
     """
     path = Path(path)
-    if path.is_dir():
-        raise InvalidInputError(f"{path}: is a folder; expected a job file")
-    if not path.is_file():
-        raise InvalidInputError(f"{path}: no such job file")
-    size = path.stat().st_size
-    if size > MAX_JOB_FILE_BYTES:
-        raise InvalidInputError(
-            f"{path}: the file has {size} bytes; expected at most {MAX_JOB_FILE_BYTES}"
-        )
-    raw = path.read_bytes()
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InvalidInputError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    text = read_text_file(path, "job file", MAX_JOB_FILE_BYTES)
     try:
         data = json.loads(text) if path.suffix.lower() == ".json" else tomllib.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
@@ -297,18 +285,10 @@ def load_limits_file(path: str | Path) -> dict[str, np.ndarray]:
     Returns the given limits in SI (rad, rad/s, ...), keyed like :class:`JointLimits` fields.
     """
     path = Path(path)
-    if path.is_dir():
-        raise InvalidInputError(f"{path}: is a folder; expected a limits file")
-    if not path.is_file():
-        raise InvalidInputError(f"{path}: no such limits file")
-    size = path.stat().st_size
-    if size > MAX_JOB_FILE_BYTES:
-        raise InvalidInputError(
-            f"{path}: the file has {size} bytes; expected at most {MAX_JOB_FILE_BYTES}"
-        )
+    text = read_text_file(path, "limits file", MAX_JOB_FILE_BYTES)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise InvalidInputError(f"{path}: malformed TOML: {exc}") from None
     except RecursionError:
         raise InvalidInputError(f"{path}: malformed TOML: nested too deeply") from None

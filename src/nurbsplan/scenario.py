@@ -17,17 +17,14 @@ from nurbsplan.arclength import ArcLength, arc_length
 from nurbsplan.errors import InvalidInputError
 from nurbsplan.examples import builtin_curve
 from nurbsplan.io import load_curve
+from nurbsplan.io.files import check_input_file
 from nurbsplan.jobs import JobSpec, paper_job
 from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.joint_path import joint_path
-from nurbsplan.robot.model import JointLimits, RobotModel, kr16_2, load_robot
+from nurbsplan.robot.model import MAX_URDF_BYTES, JointLimits, RobotModel, kr16_2, load_robot
 from nurbsplan.robot.opw import OpwParameters
 from nurbsplan.robot.placement import Placement
-
-#: Largest URDF file accepted (bytes): a 6-axis robot's URDF is tens of kilobytes, meshes
-#: are separate files.
-MAX_URDF_BYTES = 16 << 20
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,14 +113,10 @@ def robot_from_job(job: JobSpec) -> RobotModel:
         if getattr(spec, name) is not None
     }
     if spec.urdf is not None and spec.opw is not None:
-        if not spec.urdf.is_file():
-            raise InvalidInputError(f"{job.source}: robot.urdf: no such file {spec.urdf}")
-        size = spec.urdf.stat().st_size
-        if size > MAX_URDF_BYTES:
-            raise InvalidInputError(
-                f"{job.source}: robot.urdf: {spec.urdf} has {size} bytes; expected at most "
-                f"{MAX_URDF_BYTES}"
-            )
+        try:
+            check_input_file(spec.urdf, "URDF file", MAX_URDF_BYTES)
+        except InvalidInputError as error:
+            raise InvalidInputError(f"{job.source}: robot.urdf: {error}") from None
         # Position and velocity limits default to the URDF's own <limit> tags; acceleration
         # and jerk are not in a URDF, so the job must give them (checked in nurbsplan.jobs).
         try:

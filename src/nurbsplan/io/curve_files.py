@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.io.files import read_text_file
 from nurbsplan.nurbs import NurbsCurve
 
 #: The fields of a curve file, in the order they are written.
@@ -54,19 +55,7 @@ def read_curve_file(path: str | os.PathLike[str]) -> NurbsCurve:
     """
     path = Path(path)
     fmt = _format_of(path)
-    if path.is_dir():
-        raise InvalidInputError(f"{path}: is a folder; expected a curve file")
-    if not path.is_file():
-        raise InvalidInputError(f"{path}: no such file")
-    size = path.stat().st_size
-    if size > MAX_CURVE_FILE_BYTES:
-        raise InvalidInputError(
-            f"{path}: the file has {size} bytes; expected at most {MAX_CURVE_FILE_BYTES}"
-        )
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidInputError(f"{path}: cannot read the file ({exc})") from None
+    text = read_text_file(path, "curve file", MAX_CURVE_FILE_BYTES)
     return curve_from_text(text, fmt, source=str(path))
 
 

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.io.files import check_input_file
 from nurbsplan.nurbs import NurbsCurve
 
 #: Millimetres per drawing unit for the ``$INSUNITS`` codes of length units (DXF reference,
@@ -105,15 +106,7 @@ def write_dxf(curve: NurbsCurve, path: str | os.PathLike[str]) -> Path:
 
 
 def _read(path: Path) -> Any:
-    if path.is_dir():
-        raise InvalidInputError(f"{path}: is a folder; expected a DXF file")
-    if not path.is_file():
-        raise InvalidInputError(f"{path}: no such file")
-    size = path.stat().st_size
-    if size > MAX_DXF_BYTES:
-        raise InvalidInputError(
-            f"{path}: the file has {size} bytes; expected at most {MAX_DXF_BYTES}"
-        )
+    size = check_input_file(path, "DXF file", MAX_DXF_BYTES)
     if size == 0:
         raise InvalidInputError(f"{path}: the file is empty; expected a DXF drawing")
     import ezdxf

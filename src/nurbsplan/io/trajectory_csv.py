@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.io.files import read_text_file
 
 #: Largest trajectory CSV accepted for checking (bytes): ~ one hour at 1 kHz with 30 columns.
 MAX_CSV_BYTES = 512 << 20
@@ -39,19 +40,7 @@ def format_columns(columns: Mapping[str, np.ndarray]) -> str:
 def read_columns(path: str | Path) -> dict[str, np.ndarray]:
     """Read a numeric CSV with a header line into ``name -> (n,) array``."""
     path = Path(path)
-    if path.is_dir():
-        raise InvalidInputError(f"{path}: is a folder; expected a trajectory file")
-    if not path.is_file():
-        raise InvalidInputError(f"{path}: no such trajectory file")
-    size = path.stat().st_size
-    if size > MAX_CSV_BYTES:
-        raise InvalidInputError(
-            f"{path}: the file has {size} bytes; expected at most {MAX_CSV_BYTES}"
-        )
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise InvalidInputError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    text = read_text_file(path, "trajectory file", MAX_CSV_BYTES)
     reader = csv.reader(io.StringIO(text))
     try:
         rows = list(reader)

@@ -24,6 +24,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.io.files import read_text_file
 from nurbsplan.robot.opw import OpwParameters, opw_forward
 
 FloatArray = NDArray[np.float64]
@@ -200,14 +201,16 @@ def pinocchio_model(robot: RobotModel) -> pin.Model:
     return _build_pinocchio(robot.urdf)
 
 
+#: Largest URDF file accepted (bytes): a 6-axis robot's URDF is tens of kilobytes, meshes
+#: are separate files.
+MAX_URDF_BYTES = 16 << 20
+
+
 def _read_urdf(urdf: str | Path) -> tuple[str, str | None]:
     if isinstance(urdf, str) and "<" in urdf:
         return urdf, None
     path = Path(urdf)
-    try:
-        return path.read_text(encoding="utf-8"), str(path)
-    except OSError as error:
-        raise InvalidInputError(f"URDF file {str(path)!r} cannot be read: {error}") from None
+    return read_text_file(path, "URDF file", MAX_URDF_BYTES), str(path)
 
 
 def load_robot(
