@@ -291,10 +291,19 @@ def test_huge_coordinates_are_a_clear_error(tmp_path: Path) -> None:
 
 
 def test_a_placement_far_away_is_unreachable(tmp_path: Path) -> None:
-    spec = load_job(_write(tmp_path / "job.toml", "[placement]\norigin_mm = [1e300, 0, 0]\n"))
+    spec = load_job(_write(tmp_path / "job.toml", "[placement]\norigin_mm = [1e8, 0, 0]\n"))
     with pytest.raises(UnreachableError, match="outside the workspace") as info:
         plan_constant(scenario_from_job(spec))
     assert "sample 0" in str(info.value) and "nan" not in str(info.value)
+
+
+def test_a_placement_beyond_the_coordinate_bound_is_refused(tmp_path: Path) -> None:
+    # origin_mm = 1e300 once overflowed inside the IK (a RuntimeWarning) before it was
+    # called unreachable; placements now have the curves' coordinate bound.
+    for key in ("origin_mm", "tool_xyz_mm"):
+        path = _write(tmp_path / "job.toml", f"[placement]\n{key} = [1e300, 0, 0]\n")
+        _raises(f"placement.{key} = [1e+300, 0.0, 0.0]: expected |coordinates| <= 1e+09 mm",
+                load_job, path)
 
 
 @pytest.mark.parametrize(

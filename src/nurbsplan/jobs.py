@@ -25,6 +25,7 @@ import numpy as np
 from nurbsplan.errors import InvalidInputError
 from nurbsplan.io.fields import Table
 from nurbsplan.io.files import read_text_file
+from nurbsplan.nurbs import MAX_COORDINATE_M
 
 #: Largest job file accepted (bytes): a job is a few hundred lines at most.
 MAX_JOB_FILE_BYTES = 1 << 20
@@ -310,12 +311,22 @@ def _opt_vec(t: Table, key: str, scale: float, positive: bool = True) -> np.ndar
     return t.vector(key, 6, positive=positive, broadcast=True) * scale
 
 
+def _position_mm(t: Table, key: str, default: np.ndarray) -> np.ndarray:
+    """A 3-vector in mm, as m, bounded like curve coordinates (``nurbs.MAX_COORDINATE_M``):
+    a placement at 1e300 mm overflowed inside the IK before it was called unreachable."""
+    value = t.vector(key, 3, default)
+    if np.any(np.abs(value) * MM > MAX_COORDINATE_M):
+        raise t.fail(key, value.tolist(), f"|coordinates| <= {MAX_COORDINATE_M / MM:g} mm")
+    result: np.ndarray = value * MM
+    return result
+
+
 def _placement(t: Table) -> PlacementSpec:
     default = PlacementSpec()
     spec = PlacementSpec(
-        origin=t.vector("origin_mm", 3, default.origin / MM) * MM,
+        origin=_position_mm(t, "origin_mm", default.origin / MM),
         rpy=t.vector("rpy_deg", 3, np.zeros(3)) * DEG,
-        tool_xyz=t.vector("tool_xyz_mm", 3, np.zeros(3)) * MM,
+        tool_xyz=_position_mm(t, "tool_xyz_mm", np.zeros(3)),
         tool_rpy=t.vector("tool_rpy_deg", 3, np.zeros(3)) * DEG,
         orientation=t.string("orientation", "constant", choices=ORIENTATIONS),
     )
