@@ -194,6 +194,17 @@ def verify_law(
                         float(law.duration), tolerance)
 
 
+def _needed_slowdown(plan: VerifiedPlan) -> float:
+    """The time factor that brings every derivative ratio of ``plan`` to 1 (module note at
+    :func:`verify_slowing`): ``max ratio**(1/order)`` over joints and path."""
+    joint = plan.report.ratio[1:]  # velocity, acceleration, jerk: orders 1, 2, 3
+    orders = np.arange(1, 4)[:, None]
+    needed = float(np.max(np.maximum(joint, 1.0) ** (1.0 / orders)))
+    for key, order in (("feedrate", 1), ("acceleration", 2), ("jerk", 3)):
+        needed = max(needed, max(plan.path_ratio[key], 1.0) ** (1.0 / order))
+    return needed
+
+
 def _sampled_path_derivatives(scenario: Scenario,
                               cartesian: CartesianTrajectory) -> tuple[np.ndarray, ...]:
     """Backward differences of the commanded arc lengths ``s(u_k)``, at rest before and after
@@ -218,17 +229,18 @@ def verify_slowing(
     jerk: float | None = None,
 ) -> VerifiedPlan:
     """:func:`verify_law`; for the Taylor interpolator, a plan that misses a limit by at most
-    :data:`TAYLOR_MAX_SLOWDOWN` is slowed in time until its samples pass (each round by its
-    worst ratio, which bounds every ratio's drop: velocities scale by 1/factor, accelerations
-    and jerks faster). The result may still be infeasible: the caller decides."""
+    :data:`TAYLOR_MAX_SLOWDOWN` is slowed in time until its samples pass. Slowed by ``f``, a
+    fixed path's velocities, accelerations and jerks (joint and tangential) shrink by ``f``,
+    ``f**2``, ``f**3``, so each round slows by the largest ``ratio**(1/order)`` (a position
+    cannot be fixed so). The result may still be infeasible: the caller decides."""
     plan = verify_law(scenario, law, name, acceleration, jerk)
     if scenario.interpolator != "taylor":
         return plan
     factor = 1.0
     for _ in range(TAYLOR_SLOWDOWN_ROUNDS):
-        if plan.feasible:
+        if plan.feasible or plan.report.ratio[0].max() > 1.0 + plan.report.tolerance:
             break
-        factor *= plan.worst_ratio * (1.0 + LIMIT_RTOL)
+        factor *= _needed_slowdown(plan) * (1.0 + LIMIT_RTOL)
         if factor > TAYLOR_MAX_SLOWDOWN:
             break
         plan = replace(verify_law(scenario, TimeScaledLaw(law, factor), name, acceleration,
