@@ -54,6 +54,7 @@ from nurbsplan.errors import (
     UnreachableError,
 )
 from nurbsplan.limits import LIMIT_RTOL, check_limits
+from nurbsplan.optimize.constant import Optimality
 from nurbsplan.pipeline import (
     PATH_LIMIT_RTOL,
     VerifiedPlan,
@@ -349,10 +350,16 @@ def test_every_constant_plan_passes_the_reference_check(scenario: Scenario) -> N
     assert result.feasible and FEEDRATE_BOUNDS[0] <= result.feedrate <= scenario.feedrate_max
     worst = reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)
     assert worst <= 1 + LIMIT_RTOL
-    # optimality witness: 0.1 % faster breaks a limit, unless F* is the box's upper end
+    # optimality witness: 0.1 % faster breaks a limit, unless F* is the box's upper end or
+    # the climb ran out of budget on a saw-tooth (UNVERIFIED, said in the message; F* is then
+    # the fastest feasible trial seen: test_regression_unfinished_climb_returns_the_fastest_...)
     assert result.above is not None
     at_top = result.feedrate >= min(FEEDRATE_BOUNDS[1], scenario.feedrate_max) * (1 - 1e-9)
-    assert at_top or result.above.binding.ratio > 1.0
+    if result.optimality == Optimality.UNVERIFIED:
+        event("constant: optimum unverified (climb budget spent)")
+        assert "ran out of budget" in result.message
+    else:
+        assert at_top or result.above.binding.ratio > 1.0
 
 
 @PIPELINE_SETTINGS
@@ -625,3 +632,76 @@ def test_regression_optimum_at_a_polyline_corner_passes_the_full_check() -> None
     outcome = plan_constant(scenario, feedrate_bounds=FEEDRATE_BOUNDS)
     if outcome.plan is not None:
         reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)
+
+
+#: Drawn by the long pipeline run (2026-12-13, NURBSPLAN_FUZZ_PIPELINE_EXAMPLES=400), as
+#: :func:`describe` printed it.
+UNFINISHED_CLIMB_CASE = dict(
+    degree=4,
+    knots=[0.0, 0.0, 0.0, 0.0, 0.0, 0.18461156734278442, 0.18461156734278442,
+           0.18461156734278442, 0.25000791736319566, 0.342522918974604, 1.0, 1.0, 1.0, 1.0,
+           1.0],
+    points=[[-0.009782501519235036, 0.0037541234853386567, 0.0],
+            [-0.00828828116027714, 0.0023143297188802764, 0.0],
+            [-0.005659540493379026, 0.0014737674275961587, 0.0],
+            [-0.0035635850115614594, 0.0008785049052226148, 0.0],
+            [-0.0015628596445228563, 0.00015143818512512898, 0.0],
+            [0.0008856691279165166, 0.00012368376630903744, 0.0],
+            [0.004115091637532243, 0.0003832593282173794, 0.0],
+            [0.005923082757643672, 0.0008262186455995766, 0.0],
+            [0.00772047143394104, 0.0020736457272966967, 0.0],
+            [0.009844911704854147, 0.003799577452686985, 0.0]],
+    weights=[1.7421776244501896, 0.8317212924268798, 1.5713562866422843, 0.6958685176320882,
+             0.5090385959569117, 0.5030402497614953, 0.8210355470744697, 1.7877356781399687,
+             1.0628694863198045, 1.1336489773783758],
+    frame=[[0.2257261625402046, -0.7476729398358449, -0.624526120015887, 1.0671657932070766],
+           [-2.203865181874007e-185, 0.641071672034651, -0.7674810169083642,
+            -0.02330747816840817],
+           [0.9741907921679783, 0.17324054476917894, 0.14470664844161438, 0.8609814493657914],
+           [0.0, 0.0, 0.0, 1.0]],
+    velocity=[1.9178017664176708, 1.1875038121362136, 1.6598054447926502, 3.550580141722937,
+              2.1944543140287442, 5.6854442343575515],
+    acceleration=[1.9182715612733796, 2.3126104864090644, 2.5404242022819705,
+                  4.340984596524346, 5.608570803827794, 10.006433802069255],
+    jerk=[35.76241306126755, 31.979468353391336, 18.35146690200129, 24.31455129727349,
+          20.608320110473276, 30.56522003568587],
+    F=0.02, A=1.0, J=1.0, T=0.0005,
+)  # fmt: skip
+
+
+def scenario_from_case(c: dict) -> Scenario:
+    """A :class:`Scenario` from the inputs :func:`describe` prints (exact interpolator)."""
+    from nurbsplan.arclength import arc_length
+    from nurbsplan.nurbs import NurbsCurve
+    from nurbsplan.robot.model import JointLimits, kr16_2
+    from nurbsplan.robot.placement import Placement
+    from nurbsplan.scenario import anchored
+
+    curve = NurbsCurve(c["degree"], c["knots"], c["points"], c["weights"])
+    robot = kr16_2()
+    limits = JointLimits(robot.limits.lower, robot.limits.upper, c["velocity"],
+                         c["acceleration"], c["jerk"])  # fmt: skip
+    return anchored(Scenario(
+        name="fuzz", curve=curve, arc=arc_length(curve), robot=replace(robot, limits=limits),
+        placement=Placement(workpiece_in_base=np.array(c["frame"])), feedrate_max=c["F"],
+        acceleration=c["A"], jerk=c["J"], chord_error=None, normal_acceleration=None,
+        period=c["T"],
+    ))  # fmt: skip
+
+
+def test_regression_unfinished_climb_returns_the_fastest_feasible_trial() -> None:
+    """Found by test_every_constant_plan_passes_the_reference_check in the long run: on a
+    2 cm quartic sampled at 0.5 ms (7,874 samples) feasibility is a dense saw-tooth in F; the
+    climb spent its 400-trial budget and returned F* = 5.6447 mm/s as UNVERIFIED while its own
+    witness F* (1 + 1e-3) was feasible (A3 jerk 0.985). The optimiser now returns the fastest
+    feasible trial it has seen when the climb is unfinished (optimize/constant.py)."""
+    scenario = scenario_from_case(UNFINISHED_CLIMB_CASE)
+    with time_budget(CASE_BUDGET_S):
+        outcome = plan_constant(scenario, feedrate_bounds=FEEDRATE_BOUNDS)
+    result = outcome.result
+    assert outcome.plan is not None and outcome.plan.feasible
+    # the old answer was 0.005644738378546742 m/s; its witness 1e-3 above was feasible
+    assert result.feedrate >= 0.005650383116925288
+    reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)
+    if result.optimality == Optimality.UNVERIFIED:
+        assert "ran out of budget" in result.message

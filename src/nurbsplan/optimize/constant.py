@@ -350,6 +350,14 @@ def optimal_constant_feedrate(
     up = climb(trials, start.feedrate, hi, acceleration, jerk)
     best = trials(up.feedrate, acceleration, jerk)
     above = trials(best.feedrate * (1.0 + ABOVE_RTOL), acceleration, jerk)
+    if not up.verified:
+        # An unfinished climb (its budget spent on a saw-tooth) may leave faster feasible
+        # trials behind it, the witness above among them: return the fastest one seen
+        # (test_constant.py::test_regression_unfinished_climb_returns_the_fastest_feasible_trial).
+        fastest = trials.best_feasible(acceleration, jerk)
+        if fastest is not None and best.feedrate < fastest.feedrate <= hi:
+            best = fastest
+            above = trials(best.feedrate * (1.0 + ABOVE_RTOL), acceleration, jerk)
     optimality = (
         Optimality.BOUND if up.at_bound else Optimality.EDGE if up.verified
         else Optimality.UNVERIFIED
