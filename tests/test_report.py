@@ -80,3 +80,20 @@ def test_report_is_valid_and_self_contained() -> None:
     joined = "".join(parser.text)
     assert "F <mm/s>" in joined and "nurbsplan & co" in joined and "A <figure>" in joined
     assert "http://" not in text and "https://" not in text and "<script" not in text
+
+
+def test_comparison_rows_say_when_a_taylor_plan_was_slowed() -> None:
+    from nurbsplan.report_content import comparison_rows
+
+    binding = {"joint": 3, "quantity": "jerk", "s_mm": 353.8}
+    data = {
+        "paper": {"feedrate_mm_s": 89.035, "max_contour_error_um": 67.2},
+        "path": {"length_mm": 578.568},
+        "constant": {"feedrate_mm_s": 89.3163, "machining_time_s": 6.68137,
+                     "binding": binding, "slowdown": 1.0000018715},
+        "variable": {"machining_time_s": 3.5803, "time_ratio_to_constant": 0.5359,
+                     "slowdown": 1.0},
+    }
+    notes = {row[0]: row[3] for row in comparison_rows(data)}
+    assert notes["machining time, constant F* (s)"] == "Taylor samples: slowed 1.87e-06 to pass"
+    assert notes["machining time, variable feedrate (s)"] == "0.536 x constant"
