@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 from nurbsplan.arclength import ArcLength, arc_length
 from nurbsplan.errors import NurbsplanError
 from nurbsplan.nurbs import NurbsCurve
+from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.model import JointLimits, kr16_2, kr16_2_limits
 from nurbsplan.robot.opw import opw_forward
 from nurbsplan.robot.placement import TOOL_DOWN, Placement
@@ -266,7 +267,10 @@ def impossible_scenarios(draw: st.DrawFn) -> tuple[str, Scenario]:
     - ``unreachable``: the curve placed 1.8 m to 3 m from the base axis (reach is 1.611 m);
     - ``shoulder``: the curve's start on the joint-1 axis (wrist centre on it, tool down);
     - ``wrist``: the tool orientation and the curve's start taken from the forward
-      kinematics of a joint vector with theta5 = 0 (wrist singular at sample 0);
+      kinematics of a joint vector q with theta5 = 0, and the IK seeded at q, so that the
+      branch followed is that wrist-singular one at sample 0 (without the seed the IK's own
+      choice once took another, regular branch, and the request was servable: long run,
+      docs/reliability.md finding 21);
     - ``joint_range``: joint 1's range narrowed to +-0.5 deg around a value the path's
       start cannot have (the start is at |y| >= 0.07 m and x <= 1.1 m, so A1 is at least 3.8 deg
       from 0);
@@ -281,6 +285,7 @@ def impossible_scenarios(draw: st.DrawFn) -> tuple[str, Scenario]:
     robot = kr16_2()
     frame = np.eye(4)
     tool = TOOL_DOWN.copy()
+    ik = None
     if kind == "unreachable":
         angle = draw(st.floats(-np.pi, np.pi))
         radius = draw(st.floats(1.8, 3.0))
@@ -298,6 +303,7 @@ def impossible_scenarios(draw: st.DrawFn) -> tuple[str, Scenario]:
         flange = opw_forward(robot.opw, q)
         tool = flange[:3, :3]
         frame[:3, 3] = flange[:3, 3] - start
+        ik = IkOptions(seed=tuple(q))
     else:
         frame = draw(reachable_placements(curve))
         if kind == "joint_range":
@@ -314,5 +320,5 @@ def impossible_scenarios(draw: st.DrawFn) -> tuple[str, Scenario]:
         name=f"impossible-{kind}", curve=curve, arc=arc_length_or_reject(curve), robot=robot,
         placement=Placement(workpiece_in_base=frame, tool_rotation_in_base=tool),
         feedrate_max=0.2, acceleration=0.5, jerk=20.0, chord_error=None,
-        normal_acceleration=None, period=1e-3,
+        normal_acceleration=None, period=1e-3, ik=ik,
     )  # fmt: skip

@@ -367,8 +367,8 @@ def test_regression_unresolvable_speed_is_a_clear_error_not_a_hang() -> None:
 #: 0.2..3.9. Its speed (0.09 .. 23 m per unit of u) was computed as |(A' - w' C) / w| with
 #: |A'| ~ |w' C| ~ 450, cancelling 4 digits, so every sample carried ~5e-14 of noise against
 #: a tolerance of 9e-14: "40434 pieces near u = 0.000192 still unresolved after 28
-#: bisections". The table now measures the speed of the curve moved to its control points'
-#: centre (C' is the same; the cancellation is gone). Values as printed by Hypothesis.
+#: bisections". NurbsCurve now evaluates on its control points moved to their centre (the
+#: derivatives are the same; the cancellation is gone). Values as printed by Hypothesis.
 FAR_FROM_ORIGIN = NurbsCurve(
     2,
     [0.0, 0.0, 0.0, 9.97008973e-04, 1.99401795e-03, 1.0, 1.0, 1.0],

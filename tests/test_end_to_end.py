@@ -32,7 +32,7 @@ optimise_path_limits = false
 """
 
 PLAN_KEYS = {"feasible", "machining_time_s", "samples", "binding", "max_ratio", "path_ratio",
-             "slowdown"}
+             "sampled_path_ratio", "slowdown"}
 SIM_KEYS = {"max_contour_error_um", "max_contour_error_after_transient_um",
             "max_tracking_error_um"}
 

@@ -54,6 +54,7 @@ from nurbsplan.errors import (
     UnreachableError,
 )
 from nurbsplan.limits import LIMIT_RTOL, check_limits
+from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.optimize.constant import Optimality
 from nurbsplan.pipeline import (
     PATH_LIMIT_RTOL,
@@ -162,6 +163,38 @@ def _backward_differences(q: np.ndarray, period: float) -> list[np.ndarray]:
     return [d1[2:], d2[1:], d3]
 
 
+def _arc_increments(curve: NurbsCurve, u: np.ndarray) -> np.ndarray:
+    """Arc length between consecutive parameters (n - 1,), m: 8-point Gauss-Legendre of |C'|
+    on each interval, split at the knots inside it (|C'| is only piecewise smooth)."""
+    x, w = np.polynomial.legendre.leggauss(8)
+    knots = np.unique(curve.knots)
+
+    def gauss(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        mid, half = 0.5 * (a + b), 0.5 * (b - a)
+        nodes = mid[:, None] + half[:, None] * x[None, :]
+        speed = np.linalg.norm(curve.evaluate(nodes, nu=1), axis=-1)
+        result: np.ndarray = half * (speed @ w)
+        return result
+
+    a, b = u[:-1], u[1:]
+    out = gauss(a, b)
+    for k in np.flatnonzero(np.searchsorted(knots, a, side="right")
+                            < np.searchsorted(knots, b, side="left")):  # fmt: skip
+        cuts = np.concatenate([[a[k]], knots[(knots > a[k]) & (knots < b[k])], [b[k]]])
+        out[k] = float(np.sum(gauss(cuts[:-1], cuts[1:])))
+    return out
+
+
+def _increment_differences(step: np.ndarray, period: float) -> list[np.ndarray]:
+    """sd, sdd, sddd as backward differences of the arc increments ``step`` (n - 1,), with
+    3 standstill samples at each end (every stencil that touches the motion)."""
+    padded = np.concatenate([np.zeros(3), step, np.zeros(3)])
+    d1 = padded / period
+    d2 = np.diff(padded) / period**2
+    d3 = np.diff(padded, 2) / period**3
+    return [d1, d2, d3]
+
+
 def tcp_from_joints(scenario: Scenario, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Pinocchio FK of the URDF (not the OPW code): TCP positions (n, 3) in the base frame (m)
     and the angle (n,) between the TCP orientation and the commanded one (rad)."""
@@ -210,14 +243,17 @@ def reference_check(
         assert_allclose(cart.u, scenario.arc.u_of_s(s), rtol=0, atol=1e-12)
     assert cart.u[-1] == scenario.curve.domain[1]
     if scenario.interpolator == "taylor":
-        # the Taylor samples are not the law's: what a controller sees along the path is the
-        # backward differences of the commanded arc lengths s(u_k), at rest before and after
-        # (s(u) is good to 1e-12 m: that noise over T^m is allowed on top of LIMIT_RTOL)
-        s_cmd = scenario.arc.s_of_u(cart.u)[:, None]
+        # The Taylor samples are not the law's: what a controller sees along the path is the
+        # backward differences of the commanded arc length, at rest before and after. Here
+        # from the arc increments between samples by Gauss-Legendre (not the library's
+        # table, whose absolute s carries eps L of round-off into every difference); the
+        # library's check allows that round-off floor, so the same floor is allowed here.
+        step = _arc_increments(scenario.curve, cart.u)
         path_bounds = (scenario.feedrate_max, acceleration, jerk)
-        for k, (diff, bound) in enumerate(zip(_backward_differences(s_cmd, period),
+        floor = 4.0 * np.finfo(float).eps * length
+        for k, (diff, bound) in enumerate(zip(_increment_differences(step, period),
                                               path_bounds, strict=True)):  # fmt: skip
-            noise = 2.0 ** (k + 1) * 1e-12 / period ** (k + 1) / bound
+            noise = 2.0 ** (k + 1) * floor / period ** (k + 1) / bound
             assert np.max(np.abs(diff)) / bound <= 1 + LIMIT_RTOL + noise, (
                 f"tangential quantity {k + 1} of the Taylor samples: ratio "
                 f"{np.max(np.abs(diff)) / bound:.9g}"
@@ -358,8 +394,8 @@ def test_every_constant_plan_passes_the_reference_check(scenario: Scenario) -> N
     if result.optimality == Optimality.UNVERIFIED:
         event("constant: optimum unverified (climb budget spent)")
         assert "ran out of budget" in result.message
-    else:
-        assert at_top or result.above.binding.ratio > 1.0
+        at_top = at_top or result.above.feedrate > FEEDRATE_BOUNDS[1]
+    assert at_top or result.above.binding.ratio > 1.0
 
 
 @PIPELINE_SETTINGS
@@ -403,11 +439,13 @@ def test_every_joint_aware_plan_passes_the_reference_check(scenario: Scenario) -
         assert not aware.feasible
         return
     event("joint_aware: feasible")
-    law = outcome.joint_aware_plan.law
-    assert law.acceleration == aware.acceleration and law.jerk == aware.jerk
-    reference_check(scenario, outcome.joint_aware_plan, aware.acceleration, aware.jerk)
+    plan = outcome.joint_aware_plan
+    law, f = plan.law, plan.slowdown  # f > 1: a Taylor plan slowed to pass its samples
+    assert law.acceleration == pytest.approx(aware.acceleration / f**2, rel=1e-12)
+    assert law.jerk == pytest.approx(aware.jerk / f**3, rel=1e-12)
+    reference_check(scenario, plan, aware.acceleration, aware.jerk)
     if outcome.plan is not None:  # searching (F, A_m, J_m) never loses to F alone
-        assert outcome.joint_aware_plan.duration <= outcome.plan.duration * (1 + 1e-6)
+        assert plan.duration / f <= outcome.plan.duration / outcome.plan.slowdown * (1 + 1e-6)
 
 
 # -- invariant 2: impossible requests --------------------------------------------------------
@@ -703,5 +741,6 @@ def test_regression_unfinished_climb_returns_the_fastest_feasible_trial() -> Non
     # the old answer was 0.005644738378546742 m/s; its witness 1e-3 above was feasible
     assert result.feedrate >= 0.005650383116925288
     reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)
+    assert result.above is not None and result.above.binding.ratio > 1.0  # now infeasible
     if result.optimality == Optimality.UNVERIFIED:
         assert "ran out of budget" in result.message

@@ -48,10 +48,11 @@ def test_joint_aware_plan_stays_inside_the_tangential_limits() -> None:
 
 def test_taylor_plans_of_the_paper_star_pass_after_a_measured_slowdown() -> None:
     """docs/reliability.md finding 4: the paper's star with the Taylor interpolator. The
-    constant optimum sits on its A3 jerk limit; the arc-step recursion's drift (0.45 um at the
-    end) takes it just past, and the pipeline slows it by 1.9e-6; the variable plan crosses
-    knots at up to 0.4 m/s, where the truncation's jump is larger (sampled tangential jerk
-    1.0224 J_m; slowed 0.78 %, by the cube root). Both are verified on their own samples."""
+    constant law sits on A_m and J_m; its Taylor samples read tangential acceleration
+    1 + 1.74e-6 (the end miss's spread and the drift) and the pipeline slows it by 1.87e-6; the
+    variable plan crosses knots at up to 0.4 m/s, where the truncation's jump is larger
+    (sampled tangential jerk 1.02359 J_m; slowed 0.78 %, by the cube root). Both are verified
+    on their own samples."""
     from dataclasses import replace
 
     from nurbsplan.scenario import paper_scenario
@@ -65,8 +66,9 @@ def test_taylor_plans_of_the_paper_star_pass_after_a_measured_slowdown() -> None
         constant.result.duration * constant.plan.slowdown, rel=1e-12)
     variable = pipeline.plan_variable_feedrate(scenario)
     assert variable.plan is not None and variable.plan.feasible
-    assert 1.0 < variable.plan.slowdown < 1.02  # the cube root of 1.0224 and some margin
+    assert 1.0 < variable.plan.slowdown < 1.02  # the cube root of 1.0236, and some margin
     assert variable.plan.duration < 0.6 * constant.plan.duration
     for plan in (constant.plan, variable.plan):
-        assert plan.path_tolerance == pipeline.LIMIT_RTOL
-        assert max(plan.path_ratio.values()) <= 1 + pipeline.LIMIT_RTOL
+        assert plan.sampled_path_ratio is not None
+        assert max(plan.sampled_path_ratio.values()) <= 1 + pipeline.LIMIT_RTOL
+        assert max(plan.path_ratio.values()) <= 1 + pipeline.PATH_LIMIT_RTOL

@@ -262,14 +262,6 @@ def arc_length(curve: NurbsCurve) -> ArcLength:
     """
     b = curve.breakpoints
     lo, hi = b[:-1], b[1:]
-    # The speed of the curve moved to its control points' centre: C' does not change, but
-    # the rational derivative (A' - w' C) / w no longer cancels coordinates far from the
-    # origin. A 1 cm curve 0.8 m out with weights 0.2..3.9 lost 4 digits of |C'| to that
-    # cancellation, more than the tolerance, and never converged
-    # (test_arclength.py::test_regression_curve_far_from_the_origin_converges).
-    centre = np.mean(curve.control_points, axis=0)
-    centred = NurbsCurve(curve.degree, curve.knots, curve.control_points - centre,
-                         curve.weights)
     mean_speed = 0.0
     found: list[tuple[FloatArray, FloatArray]] = []
     for level in range(MAX_LEVELS):
@@ -280,7 +272,7 @@ def arc_length(curve: NurbsCurve) -> ArcLength:
                 "(are the weights or control points extreme?)"
             )
         u = lo[:, None] + (hi - lo)[:, None] * _FRACTIONS
-        v = speed(centred, u)
+        v = speed(curve, u)
         if not np.all(np.isfinite(v)):
             k = int(np.argwhere(~np.isfinite(v))[0, 0])
             raise InvalidInputError(

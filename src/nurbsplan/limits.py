@@ -144,6 +144,17 @@ class LimitReport:
         )
 
 
+def at_rest_differences(values: FloatArray, period: float) -> tuple[FloatArray, ...]:
+    """Backward differences (first, second, third; each shape (n, k)) of samples ``values``
+    (n, k) with the motion at rest before the first and after the last sample: the stencils
+    reach back into the standstill before, and the three stencils that end in the standstill
+    after count at the last sample (the largest of them in magnitude)."""
+    n = len(values)
+    extended = np.concatenate([values, np.repeat(values[-1:], 3, axis=0)])
+    return tuple(_fold_tail(x, n)
+                 for x in finite_difference_derivatives(extended, period, True))  # fmt: skip
+
+
 def _fold_tail(values: FloatArray, n: int) -> FloatArray:
     """Keep the first n rows; row n - 1 takes the largest-magnitude value of rows n - 1 on."""
     tail = values[n - 1 :]
@@ -202,11 +213,7 @@ def check_limits(
     if start_at_rest is not None:
         at_rest = start_at_rest
     if at_rest:
-        extended = np.concatenate([q, np.repeat(q[-1:], 3, axis=0)])
-        fd = tuple(
-            _fold_tail(x, len(q))
-            for x in finite_difference_derivatives(extended, trajectory.period, True)
-        )
+        fd = at_rest_differences(q, trajectory.period)
         first_full = (0, 0, 0, 0)
     else:
         fd = finite_difference_derivatives(q, trajectory.period, start_at_rest=False)

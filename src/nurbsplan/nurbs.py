@@ -9,6 +9,8 @@ applying the rational quotient rule (The NURBS Book, eq. 4.8 and algorithm A4.2/
     C^(k) = (A^(k) - sum_{i=1..k} binom(k, i) w^(i) C^(k-i)) / w
 
 where ``A = sum N_i w_i P_i`` and ``w = sum N_i w_i`` (eq. 1 of the paper is ``C = A / w``).
+The kernel runs on the control points moved to their centre ``c`` (the derivatives are the same;
+``C = c + A_c / w``), so that a small curve far from the origin keeps its digits.
 
 Parameters ``u`` run over the clamped domain ``[knots[p], knots[-p-1]]`` (the paper's is
 [0, 1]). At an interior knot, derivatives beyond the curve's continuity there are the
@@ -76,6 +78,7 @@ class NurbsCurve:
     control_points: FloatArray
     weights: FloatArray
     _spline: BSpline = field(init=False, repr=False, compare=False)
+    _centre: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         degree = _check_degree(self.degree)
@@ -93,7 +96,13 @@ class NurbsCurve:
             value.setflags(write=False)
             object.__setattr__(self, name, value)
         object.__setattr__(self, "degree", degree)
-        homogeneous = np.column_stack([points * weights[:, None], weights])
+        # The homogeneous spline holds the control points moved to their centre: the
+        # derivatives (A^(k) - sum w^(i) C^(k-i)) / w do not change, but no longer cancel
+        # coordinates far from the origin (a 1 cm curve 0.8 m out lost 4 digits of |C'|:
+        # docs/reliability.md finding 19). The centre is added back to the point.
+        centre = np.mean(points, axis=0)
+        object.__setattr__(self, "_centre", centre)
+        homogeneous = np.column_stack([(points - centre) * weights[:, None], weights])
         object.__setattr__(self, "_spline", BSpline(knots, homogeneous, degree, extrapolate=False))
 
     @classmethod
@@ -171,6 +180,7 @@ class NurbsCurve:
             for i in range(1, k + 1):
                 out[k] -= comb(k, i) * w[i] * out[k - i]
             out[k] /= w[0]
+        out[0] += self._centre
         return out.reshape((order + 1,) + uu.shape + (3,))
 
     def basis(self, u: ArrayLike) -> FloatArray:

@@ -33,7 +33,7 @@ from nurbsplan.dynamics import (
 from nurbsplan.dynamics.contour import ContourReport, contour_report
 from nurbsplan.errors import InfeasibleError
 from nurbsplan.interpolate import CartesianTrajectory, interpolate_exact, interpolate_taylor
-from nurbsplan.limits import LIMIT_RTOL, LimitReport, check_limits
+from nurbsplan.limits import LIMIT_RTOL, LimitReport, at_rest_differences, check_limits
 from nurbsplan.optimize import (
     ConstantFeedrateResult,
     JointAwareResult,
@@ -41,12 +41,8 @@ from nurbsplan.optimize import (
     optimal_constant_feedrate,
     optimal_feedrate_and_limits,
 )
-from nurbsplan.profile import TimeScaledLaw, plan_scurve
-from nurbsplan.robot.joint_path import (
-    JointTrajectory,
-    finite_difference_derivatives,
-    joint_trajectory,
-)
+from nurbsplan.profile import SCurveProfile, TimeScaledLaw, plan_scurve
+from nurbsplan.robot.joint_path import JointTrajectory, joint_trajectory
 from nurbsplan.scenario import Scenario, anchored
 from nurbsplan.variable import (
     PathFunction,
@@ -93,19 +89,18 @@ class VerifiedPlan:
     report : LimitReport
         Joint limits (position, velocity, acceleration, jerk) at every sample.
     path_ratio : dict
-        Largest ``|v|/F_max``, ``|a|/A_m``, ``|j|/J_m`` over the samples: of the law, and for
-        the Taylor interpolator also of the backward differences of the commanded arc
-        lengths ``s(u_k)`` (with standstills before and after, as for the joints).
+        Largest ``|v|/F_max``, ``|a|/A_m``, ``|j|/J_m`` of the law over the samples; must be
+        at most ``1 + PATH_LIMIT_RTOL``.
     path_limits : dict
         The ``feedrate`` (m/s), ``acceleration`` (m/s^2) and ``jerk`` (m/s^3) limits the
         ratios refer to: the scenario's, or the plan's own A_m and J_m for a plan that chose
         them (the joint-aware search, within the user's bounds).
     duration : float
         Machining time (s): the law's duration.
-    path_tolerance : float
-        Relative slack of the path ratios: :data:`PATH_LIMIT_RTOL` for the law's own values,
-        :data:`~nurbsplan.limits.LIMIT_RTOL` (the joints' sample check) when finite differences
-        of Taylor samples count.
+    sampled_path_ratio : dict or None
+        Taylor interpolator only: the same ratios of the backward differences of the
+        commanded arc lengths (:func:`sampled_path_ratios`); must be at most
+        ``1 + LIMIT_RTOL``, like the joints' finite differences.
     slowdown : float
         The time factor a Taylor-interpolated plan was slowed by to pass (1: not slowed).
     """
@@ -118,27 +113,34 @@ class VerifiedPlan:
     path_ratio: dict[str, float]
     path_limits: dict[str, float]
     duration: float
-    path_tolerance: float = PATH_LIMIT_RTOL
+    sampled_path_ratio: dict[str, float] | None = None
     slowdown: float = 1.0
 
     @property
     def feasible(self) -> bool:
         """Every joint and tangential limit holds at every sample."""
-        return self.report.passed and all(
-            r <= 1 + self.path_tolerance for r in self.path_ratio.values()
-        )
+        sampled = self.sampled_path_ratio or {}
+        return (self.report.passed
+                and all(r <= 1 + PATH_LIMIT_RTOL for r in self.path_ratio.values())
+                and all(r <= 1 + LIMIT_RTOL for r in sampled.values()))  # fmt: skip
+
+    def path_ratio_of(self, key: str) -> float:
+        """The larger of the law's and the sampled ratio of ``key`` (feedrate, ...)."""
+        return max(self.path_ratio[key], (self.sampled_path_ratio or {}).get(key, 0.0))
 
     @property
     def worst_ratio(self) -> float:
         """The largest ratio of any limit, joint or path."""
-        return max(self.report.max_ratio, *self.path_ratio.values())
+        return max(self.report.max_ratio, *(self.path_ratio_of(k) for k in self.path_ratio))
 
     def summary(self) -> str:
         """One line for people."""
-        worst_path = max(self.path_ratio, key=lambda k: self.path_ratio[k])
+        worst_path = max(self.path_ratio, key=self.path_ratio_of)
+        sampled = "" if self.sampled_path_ratio is None else " (law or Taylor samples)"
+        slowed = "" if self.slowdown == 1.0 else f"; slowed {100 * (self.slowdown - 1):.3g} %"
         return (
             f"{self.name}: {self.duration:.4f} s; joints {self.report.summary()}; path worst "
-            f"{worst_path} ratio {self.path_ratio[worst_path]:.6g}"
+            f"{worst_path} ratio {self.path_ratio_of(worst_path):.6g}{sampled}{slowed}"
         )
 
 
@@ -183,15 +185,22 @@ def verify_law(
     }
     values = {"feedrate": cartesian.sd, "acceleration": cartesian.sdd, "jerk": cartesian.sddd}
     path_ratio = {k: float(np.max(np.abs(values[k])) / path_limits[k]) for k in values}
-    tolerance = PATH_LIMIT_RTOL
-    if scenario.interpolator == "taylor":
-        sampled = _sampled_path_derivatives(scenario, cartesian)
-        for key, value in zip(values, sampled, strict=True):
-            path_ratio[key] = max(path_ratio[key],
-                                  float(np.max(np.abs(value)) / path_limits[key]))
-        tolerance = LIMIT_RTOL
+    # The exact interpolator commands the law's own s(t_k), whose differences average its
+    # derivatives; the Taylor samples are not the law's and are checked as sampled.
+    sampled = (sampled_path_ratios(scenario, cartesian, path_limits)
+               if scenario.interpolator == "taylor" else None)  # fmt: skip
     return VerifiedPlan(name, law, cartesian, joints, report, path_ratio, path_limits,
-                        float(law.duration), tolerance)
+                        float(law.duration), sampled)
+
+
+def slowed_law(law: Any, factor: float) -> Any:
+    """``law`` played ``factor`` times slower: an S-curve stays an S-curve (of F/f, A/f^2,
+    J/f^3, the same motion: test_profile.py), any other law is wrapped in
+    :class:`~nurbsplan.profile.TimeScaledLaw`."""
+    if isinstance(law, SCurveProfile):
+        return plan_scurve(law.length, law.feedrate / factor, law.acceleration / factor**2,
+                           law.jerk / factor**3, law.v_start / factor, law.v_end / factor)
+    return TimeScaledLaw(law, factor)
 
 
 def _needed_slowdown(plan: VerifiedPlan) -> float:
@@ -201,24 +210,27 @@ def _needed_slowdown(plan: VerifiedPlan) -> float:
     orders = np.arange(1, 4)[:, None]
     needed = float(np.max(np.maximum(joint, 1.0) ** (1.0 / orders)))
     for key, order in (("feedrate", 1), ("acceleration", 2), ("jerk", 3)):
-        needed = max(needed, max(plan.path_ratio[key], 1.0) ** (1.0 / order))
+        needed = max(needed, max(plan.path_ratio_of(key), 1.0) ** (1.0 / order))
     return needed
 
 
-def _sampled_path_derivatives(scenario: Scenario,
-                              cartesian: CartesianTrajectory) -> tuple[np.ndarray, ...]:
-    """Backward differences of the commanded arc lengths ``s(u_k)``, at rest before and after
-    (the last sample takes the largest of the stencils that end in the standstill after)."""
+def sampled_path_ratios(scenario: Scenario, cartesian: CartesianTrajectory,
+                        limits: dict[str, float]) -> dict[str, float]:
+    """The tangential limits on what a controller fed the samples sees along the path: the
+    backward differences of the commanded arc lengths ``s(u_k)`` (at rest before and after,
+    as for the joints), each over its limit plus the round-off floor of differencing
+    doubles of size ``L``: ``2^m * 4 eps L / T^m`` for the m-th difference (``s(u)`` is
+    good to a few eps of s). Without the floor a slow plan at T = 0.25 ms on a 0.5 m path
+    reads 1 + 5e-4 of a 0.1 m/s^3 jerk limit from rounding alone."""
     s = np.asarray(scenario.arc.s_of_u(cartesian.u), dtype=float)[:, None]
-    extended = np.concatenate([s, np.repeat(s[-1:], 3, axis=0)])
-    n = len(s)
-    result = []
-    for d in finite_difference_derivatives(extended, cartesian.period, True):
-        tail = d[n - 1:, 0]
-        column = d[:n, 0].copy()
-        column[-1] = tail[int(np.argmax(np.abs(tail)))]
-        result.append(column)
-    return tuple(result)
+    period = cartesian.period
+    floor = 4.0 * np.finfo(float).eps * float(scenario.arc.length)
+    ratios = {}
+    for order, (key, d) in enumerate(zip(("feedrate", "acceleration", "jerk"),
+                                         at_rest_differences(s, period), strict=True), 1):
+        noise = 2.0**order * floor / period**order
+        ratios[key] = float(np.max(np.abs(d)) / (limits[key] + noise))
+    return ratios
 
 
 def verify_slowing(
@@ -243,7 +255,7 @@ def verify_slowing(
         factor *= _needed_slowdown(plan) * (1.0 + LIMIT_RTOL)
         if factor > TAYLOR_MAX_SLOWDOWN:
             break
-        plan = replace(verify_law(scenario, TimeScaledLaw(law, factor), name, acceleration,
+        plan = replace(verify_law(scenario, slowed_law(law, factor), name, acceleration,
                                   jerk), slowdown=factor)
     return plan
 

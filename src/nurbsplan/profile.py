@@ -380,7 +380,7 @@ class TimeScaledLaw:
     ``factor**2`` and ``factor**3``; so do a robot's joint velocities, accelerations and jerks
     along a fixed path, so a plan slowed by ``factor >= 1`` keeps every limit it kept. The
     pipeline slows a Taylor-interpolated plan this way until its own samples pass
-    (:func:`nurbsplan.pipeline.verify_law`).
+    (:func:`nurbsplan.pipeline.verify_slowing`).
     """
 
     law: Any

@@ -194,6 +194,8 @@ def _plan_summary(plan: VerifiedPlan) -> dict[str, Any]:
         "binding": _binding(plan),
         "max_ratio": _ratios(plan),
         "path_ratio": {k: _num(v, 9) for k, v in plan.path_ratio.items()},
+        "sampled_path_ratio": None if plan.sampled_path_ratio is None else {
+            k: _num(v, 9) for k, v in plan.sampled_path_ratio.items()},
         "slowdown": _num(plan.slowdown, 12),
     }
 

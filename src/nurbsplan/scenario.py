@@ -17,7 +17,7 @@ from nurbsplan.arclength import ArcLength, arc_length
 from nurbsplan.errors import InvalidInputError
 from nurbsplan.examples import builtin_curve
 from nurbsplan.io import load_curve
-from nurbsplan.io.files import check_input_file
+from nurbsplan.io.files import read_text_file
 from nurbsplan.jobs import JobSpec, paper_job
 from nurbsplan.nurbs import NurbsCurve
 from nurbsplan.robot.branch import IkOptions
@@ -113,14 +113,14 @@ def robot_from_job(job: JobSpec) -> RobotModel:
         if getattr(spec, name) is not None
     }
     if spec.urdf is not None and spec.opw is not None:
-        try:
-            check_input_file(spec.urdf, "URDF file", MAX_URDF_BYTES)
+        try:  # read once: the same text is parsed here and by load_robot
+            text = read_text_file(spec.urdf, "URDF file", MAX_URDF_BYTES)
         except InvalidInputError as error:
             raise InvalidInputError(f"{job.source}: robot.urdf: {error}") from None
         # Position and velocity limits default to the URDF's own <limit> tags; acceleration
         # and jerk are not in a URDF, so the job must give them (checked in nurbsplan.jobs).
         try:
-            model = pin.buildModelFromUrdf(str(spec.urdf))
+            model = pin.buildModelFromXML(text)
         except (RuntimeError, ValueError) as exc:
             detail = " ".join(str(exc).split())[:200]
             raise InvalidInputError(
@@ -136,9 +136,11 @@ def robot_from_job(job: JobSpec) -> RobotModel:
             "upper": model.upperPositionLimit[:6],
             "velocity": model.velocityLimit[:6],
         } | overrides
-        return load_robot(
-            spec.urdf, OpwParameters(**spec.opw), limits, tool_frame=spec.tool_frame
-        )
+        try:
+            return load_robot(text, OpwParameters(**spec.opw), limits,
+                              tool_frame=spec.tool_frame, urdf_path=str(spec.urdf))
+        except InvalidInputError as error:
+            raise InvalidInputError(f"{job.source}: robot: {error}") from None
     robot = kr16_2()
     if overrides:
         robot = replace(robot, limits=replace(robot.limits, **overrides))

@@ -23,7 +23,10 @@ def check_input_file(path: Path, noun: str, max_bytes: int) -> int:
         raise InvalidInputError(f"{path}: is a folder; expected a {noun}")
     if not path.is_file():
         raise InvalidInputError(f"{path}: no such {noun}")
-    size = path.stat().st_size
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise InvalidInputError(f"{path}: cannot read the file ({exc.strerror or exc})") from None
     if size > max_bytes:
         raise InvalidInputError(f"{path}: the file has {size} bytes; expected at most {max_bytes}")
     return size
@@ -37,9 +40,13 @@ def read_text_file(path: Path, noun: str, max_bytes: int) -> str:
     """
     check_input_file(path, noun, max_bytes)
     try:
-        raw = path.read_bytes()
+        with path.open("rb") as stream:  # at most one byte past the limit, whatever it has now
+            raw = stream.read(max_bytes + 1)
     except OSError as exc:
         raise InvalidInputError(f"{path}: cannot read the file ({exc.strerror or exc})") from None
+    if len(raw) > max_bytes:  # it grew since it was measured
+        raise InvalidInputError(f"{path}: the file has more than {max_bytes} bytes; expected at "
+                                f"most {max_bytes}")
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -92,6 +92,11 @@ __all__ = [
 ]
 
 
+#: Steps of ABOVE_RTOL an unfinished climb may still take while its witness F* (1 + ABOVE_RTOL)
+#: is feasible (each one trial).
+WITNESS_STEPS = 50
+
+
 class Status(StrEnum):
     """Outcome of an optimisation."""
 
@@ -357,6 +362,12 @@ def optimal_constant_feedrate(
         fastest = trials.best_feasible(acceleration, jerk)
         if fastest is not None and best.feedrate < fastest.feedrate <= hi:
             best = fastest
+            above = trials(best.feedrate * (1.0 + ABOVE_RTOL), acceleration, jerk)
+        # ... and step on while the witness itself is feasible (a few trials at most)
+        for _ in range(WITNESS_STEPS):
+            if not (above.feasible and above.feedrate <= hi):
+                break
+            best = above
             above = trials(best.feedrate * (1.0 + ABOVE_RTOL), acceleration, jerk)
     optimality = (
         Optimality.BOUND if up.at_bound else Optimality.EDGE if up.verified

@@ -220,6 +220,7 @@ def load_robot(
     *,
     name: str | None = None,
     tool_frame: str = "tool0",
+    urdf_path: str | None = None,
 ) -> RobotModel:
     """Build a user's robot from a URDF, OPW parameters and limits (SI units, rad).
 
@@ -235,6 +236,8 @@ def load_robot(
         Defaults to the URDF's robot name.
     tool_frame : str
         The URDF frame that is the flange.
+    urdf_path : str, optional
+        Where URDF text came from, for messages (a path given as ``urdf`` is used itself).
 
     Raises
     ------
@@ -243,6 +246,7 @@ def load_robot(
         that do not describe the URDF (with the worst pose error).
     """
     text, path = _read_urdf(urdf)
+    path = path if path is not None else urdf_path
     if not isinstance(opw, OpwParameters):
         try:
             opw = OpwParameters(**dict(opw))
