@@ -59,8 +59,8 @@ PATH_LIMIT_RTOL = 1e-9
 
 #: A Taylor-interpolated plan is made on the exact path; the recursion's truncation (its
 #: drift of micrometres, and the steps across knots where the curve's third derivative jumps)
-#: can take a plan at its limit past it: such a plan is slowed in time
-#: (:class:`~nurbsplan.profile.TimeScaledLaw`) until its own samples pass, in at most
+#: can take a plan at its limit past it: such a plan is slowed in time (:func:`slowed_law`)
+#: until its own samples pass, in at most
 #: ``TAYLOR_SLOWDOWN_ROUNDS`` rounds and by at most ``TAYLOR_MAX_SLOWDOWN`` in all; more than
 #: that is not truncation, and the plan fails loudly (docs/reliability.md, finding 4).
 TAYLOR_MAX_SLOWDOWN = 1.05
