@@ -106,6 +106,10 @@ EXPECTED_ERRORS: dict[str, tuple[type[Exception], ...]] = {
 ALLOWED_ON_REACHABLE = (
     (InvalidInputError, "joint path table: relative error"),
     (InfeasibleError, "no plan found"),
+    # the variable planner's verdict when the speed allowed next to a rest end is below its
+    # floor (a near-cusp there: test_regression_near_cusp_start_is_an_infeasible_verdict_...)
+    *((InfeasibleError, f"no S-curve from rest at the path's {side} holds the limits: the "
+       "speed the limits allow") for side in ("start", "end")),
 )
 
 PIPELINE_SETTINGS = settings(
@@ -744,3 +748,54 @@ def test_regression_unfinished_climb_returns_the_fastest_feasible_trial() -> Non
     assert result.above is not None and result.above.binding.ratio > 1.0  # now infeasible
     if result.optimality == Optimality.UNVERIFIED:
         assert "ran out of budget" in result.message
+
+
+#: Drawn by the long pipeline run (2026-12-13, N = 400, the variable-plan property): a 45 mm
+#: quadratic with two corners 0.5 mm apart and a near-cusp (radius 34 um) 4.3 mm from its start.
+NEAR_CUSP_CASE = {'degree': 2,
+ 'knots': [0.0, 0.0, 0.0, 0.4508401893474735, 0.4508401893474735, 0.4513885479315672,
+           0.4513885479315672, 0.9994516414159064, 1.0, 1.0, 1.0],
+ 'points': [[-0.003597545926747887, -0.0030409994398469756, 0.0],
+            [-0.006158455823745808, 0.0015106315848713745, 0.0],
+            [-0.004709930258894244, -0.006713346897076246, 0.0],
+            [0.0023758445070927586, 0.0009396601660348725, 0.0],
+            [-0.0010166785266744192, 0.002554890136619463, 0.0],
+            [0.0020099051250203484, 0.007054143891148633, 0.0],
+            [-0.001635505394059497, -0.004719716921670136, 0.0],
+            [0.0001669982153469469, 0.005903798052901603, 0.0]],
+ 'weights': [0.5569033845350841, 3.9176873292153185, 0.910612829992354, 1.8657920469968485,
+             0.28242255741996025, 0.2800113391835938, 0.38307560364898385,
+             3.4469706074838866],
+ 'frame': [[-0.9417643940048493, -0.13398004642534556, -0.30843017580084664,
+            0.7257037782401738],
+           [1.3356320191807435e-16, 0.9172005263392541, -0.3984258958488958,
+            0.2917992396935326],
+           [0.3362734396063402, -0.37522332235997463, -0.8637867978688165,
+            0.5996693053529576],
+           [0.0, 0.0, 0.0, 1.0]],
+ 'velocity': [3.2115272945888185, 2.9245340672115328, 2.4549756955335136, 5.635723478474798,
+              5.759528935715972, 15.027284859671175],
+ 'acceleration': [8.692020052196373, 9.97645788886926, 11.455115727354853,
+                  13.618350240602963, 16.593856463283984, 35.77974791228624],
+ 'jerk': [20.943951023931955, 18.32595714594046, 27.878411663238374, 19.10122813432434,
+          28.476105497063994, 28.797932657906436],
+ 'F': 0.40590066326165697,
+ 'A': 1.0,
+ 'J': 49.99999999999999,
+ 'T': 0.002}  # fmt: skip
+
+
+def test_regression_near_cusp_start_is_an_infeasible_verdict_with_its_reason() -> None:
+    """Found by test_every_variable_plan_passes_the_reference_check in the long run: the
+    variable planner raised "no S-curve from rest at the path's start holds the limits: last
+    try at 8.183e-05 mm/s ... worst ratio inf": no cap had been tried at all (the speed the
+    limits allow near the start is below CAP_MIN_SPEED), and "inf" hid that. The verdict is
+    now explained; the constant planner's table gives up on the same path (the known
+    near-cusp limitation, docs/reliability.md). Whether a plan creeping through the cusp
+    exists is open (finding 23)."""
+    scenario = scenario_from_case(NEAR_CUSP_CASE)
+    with pytest.raises(InfeasibleError, match=r"the speed the limits allow near the start "
+                       r"\(8.18\d*e-05 mm/s .*\) is below 0.0001 mm/s") as info:
+        plan_variable_feedrate(scenario)
+    assert "inf" not in str(info.value).replace("Infeasible", "")
+    assert _allowed_on_reachable(info.value, scenario)

@@ -247,6 +247,13 @@ def choose_cap(
         speed = min(speed, kinematic_cap_speed(s_grid, limit, path.length, acc, jerk, at_start,
                                                segment, speed, reach))
     side = "start" if at_start else "end"
+    if not np.isfinite(worst):  # no cap was tried: the speed bound alone is below the floor
+        raise InfeasibleError(
+            f"no S-curve from rest at the path's {side} holds the limits: the speed the limits "
+            f"allow near the {side} ({speed * 1e3:.4g} mm/s with A {acc:.4g} m/s^2, J "
+            f"{jerk:.4g} m/s^3) is below {CAP_MIN_SPEED * 1e3:g} mm/s (a near-cusp or a "
+            "singular pose close to it?)"
+        )
     raise InfeasibleError(
         f"no S-curve from rest at the path's {side} holds the limits: last try at "
         f"{speed * 1e3:.4g} mm/s, A {acc:.4g} m/s^2, J {jerk:.4g} m/s^3, worst ratio {worst:.4g}"
