@@ -337,3 +337,46 @@ def test_trajectory_is_frozen() -> None:
     assert star_taylor("plain").method == "taylor-plain"
     with pytest.raises(ValueError, match="read-only"):
         tr.u[0] = 1.0
+
+
+def test_taylor_restarts_at_a_corner_and_a_stop_there_is_on_it() -> None:
+    """docs/reliability.md finding 24: across a C0 knot (a corner) the recursion stepped
+    over the corner with the first segment's tangent, so a plan that stops at the corner
+    stopped beside it and left it at speed. The arc-step form now restarts at every C0
+    break: a law that rests at the corner puts its samples exactly on it."""
+    from nurbsplan.interpolate import c0_breaks
+
+    # a quadratic with a double knot (a corner at u = 0.5, the parameter speed jumping too)
+    curve = NurbsCurve(2, [0, 0, 0, 0.5, 0.5, 1, 1, 1],
+                       [[0, 0, 0], [0.03, 0.01, 0], [0.05, 0.0, 0], [0.06, 0.03, 0],
+                        [0.05, 0.06, 0]], [1.0, 0.7, 1.0, 1.6, 1.0])
+    assert_allclose(c0_breaks(curve), [0.0, 0.5, 1.0])
+    arc = arc_length(curve)
+    s_c = float(arc.s_of_u(0.5))
+    first = plan_scurve(s_c, 0.2, 2.0, 100.0)
+    second = plan_scurve(arc.length - s_c, 0.2, 2.0, 100.0)
+    pause = 0.0105  # at rest on the corner for 10.5 ms, between two rest-to-rest S-curves
+
+    @dataclass(frozen=True)
+    class TwoMoves:
+        @property
+        def duration(self) -> float:
+            return first.duration + pause + second.duration
+
+        def evaluate(self, t: object) -> ProfileState:
+            tt = np.asarray(t, dtype=float)
+            a = first.evaluate(np.minimum(tt, first.duration))
+            b = second.evaluate(np.clip(tt - first.duration - pause, 0.0, None))
+            later = tt > first.duration + pause
+            pick = {k: np.where(later, getattr(b, k), getattr(a, k)) for k in "vaj"}
+            s = np.where(later, s_c + b.s, a.s)
+            return ProfileState(tt, s, pick["v"], pick["a"], pick["j"])
+
+    law = TwoMoves()
+    tr = interpolate_taylor(curve, law, T, arc=arc)
+    at_rest = np.flatnonzero(np.abs(tr.s - s_c) == 0.0)
+    assert at_rest.size >= 10  # the samples of the pause
+    assert np.all(tr.u[at_rest] == 0.5)  # exactly on the corner
+    assert np.all(np.diff(tr.u) >= 0.0) and tr.u[-1] == 1.0
+    # each stretch's own miss spread: the commanded arc length stays within the drift
+    assert np.max(np.abs(arc.s_of_u(tr.u) - tr.s)) < 1e-6

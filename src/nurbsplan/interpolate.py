@@ -342,51 +342,30 @@ def taylor_steps(law_state: ProfileState, period: float,
     return v * period, v * period
 
 
-def interpolate_taylor(curve: NurbsCurve, law: FeedrateLaw, period: float = 1e-3,
-                       form: str = "arc-step", spread_end: bool = True,
-                       arc: ArcLength | None = None) -> CartesianTrajectory:
-    """Second-order Taylor interpolation of the law along the curve (the paper's method).
-
-    The recursion is sequential; it is solved block by block (``TAYLOR_BLOCK`` samples) by a
-    fixed-point iteration whose every sweep is vectorised, ``u <- u_start + cumsum(du(u))``,
-    which converges to the recursion's own values (its Jacobian is strictly lower triangular)
-    in a handful of sweeps; a block that has not converged after ``TAYLOR_MAX_SWEEPS`` falls
-    back to the plain loop. Derivatives are taken at ``min(u_k, u_max)``. The end miss is then
-    spread over the motion (the module docstring), the reported ``u`` clipped to
-    ``[u_min, u_max]`` and the last sample set to ``u_max`` (a round-off step after the spread).
-
-    Parameters
-    ----------
-    curve : NurbsCurve
-    law : feedrate law
-    period : float, s
-        Sample period T > 0 (default 1 ms).
-    form : str
-        ``"arc-step"`` (default), ``"farouki-tsai"`` or ``"plain"`` (the module docstring).
-    spread_end : bool
-        Spread the end miss along the motion (default). False snaps it onto the last sample,
-        as a bare recursion does; that jump breaks jerk limits (kept for comparison).
-    arc : ArcLength, optional
-        The curve's arc-length map: when given, the law must end at its length
-        (``LAW_LENGTH_RTOL``), as for :func:`interpolate_exact`.
-
-    Returns
-    -------
-    CartesianTrajectory
-        ``velocity``, ``acceleration`` and ``jerk`` are None.
-    """
-    T = _check_period(period)
-    _check_form(form)
-    if arc is not None:
-        _check_law_length(law, float(arc.length))
-    state = _law_states(law, T)
-    s_end = float(law.evaluate(law.duration).s)
-    s = _path_positions(state.s, s_end)
-    steps, deltas = taylor_steps(replace(state, s=s), T, form)
+def c0_breaks(curve: NurbsCurve) -> FloatArray:
+    """The domain's ends and the interior knots of multiplicity >= degree (where the curve is
+    only C0: a corner, or a jump of the parameter speed), increasing."""
+    values, counts = np.unique(curve.knots, return_counts=True)
     u_min, u_max = curve.domain
-    n = s.size
+    inside = (values > u_min) & (values < u_max) & (counts >= curve.degree)
+    result: FloatArray = np.concatenate(([u_min], values[inside], [u_max]))
+    return result
+
+
+def _taylor_recursion(curve: NurbsCurve, u0: float, steps: FloatArray,
+                      deltas: FloatArray) -> FloatArray:
+    """``u_0 = u0`` and ``u_{k+1} = u_k + du(u_k, steps[k], deltas[k])``, shape (len + 1,).
+
+    Sequential by nature; solved block by block (``TAYLOR_BLOCK`` steps) by a fixed-point
+    iteration whose every sweep is vectorised, ``u <- u_start + cumsum(du(u))``, which converges
+    to the recursion's own values (its Jacobian is strictly lower triangular) in a handful of
+    sweeps; a block that has not converged after ``TAYLOR_MAX_SWEEPS`` falls back to the plain
+    loop. Derivatives are taken at ``u_k`` clipped into the domain.
+    """
+    u_min, u_max = curve.domain
+    n = steps.size + 1
     u = np.empty(n)
-    u[0] = u_min
+    u[0] = u0
     tol = TAYLOR_FIXED_POINT_ULP * np.finfo(float).eps * (u_max - u_min)
 
     def increments(uk: FloatArray, lo: int, hi: int) -> FloatArray:
@@ -409,14 +388,99 @@ def interpolate_taylor(curve: NurbsCurve, law: FeedrateLaw, period: float = 1e-3
                 u_block[k - lo + 1] = u_block[k - lo] + increments(u_block[k - lo:k - lo + 1],
                                                                    k, k + 1)[0]
         u[lo + 1:hi + 1] = u_block[1:]
-    u_raw = float(u[-1])
-    if spread_end and s_end > 0.0:
-        # the miss in arc length (first order; it is micrometres), spread in proportion to
-        # the commanded arc length and turned into parameter at each sample's own |C'|
-        _, d1_end = _curve_derivatives(curve, np.array([min(u_raw, u_max)]), 1)
-        miss = (u_max - u_raw) * float(np.linalg.norm(d1_end[0]))
-        _, d1 = _curve_derivatives(curve, np.clip(u, u_min, u_max), 1)
-        u = u + miss * (s / s_end) / np.linalg.norm(d1, axis=1)
+    return u
+
+
+def _spread(curve: NurbsCurve, u: FloatArray, u_raw: float, u_target: float,
+            fraction: FloatArray) -> FloatArray:
+    """``u`` with the miss ``(u_target - u_raw) |C'(u_raw)|`` (arc length, first order) spread
+    in proportion to ``fraction`` (0 at the piece's start, 1 at its end), turned into parameter
+    at each sample's own ``|C'|`` (the module docstring)."""
+    u_min, u_max = curve.domain
+    _, d1_end = _curve_derivatives(curve, np.array([min(max(u_raw, u_min), u_max)]), 1)
+    miss = (u_target - u_raw) * float(np.linalg.norm(d1_end[0]))
+    _, d1 = _curve_derivatives(curve, np.clip(u, u_min, u_max), 1)
+    result: FloatArray = u + miss * fraction / np.linalg.norm(d1, axis=1)
+    return result
+
+
+def interpolate_taylor(curve: NurbsCurve, law: FeedrateLaw, period: float = 1e-3,
+                       form: str = "arc-step", spread_end: bool = True,
+                       arc: ArcLength | None = None) -> CartesianTrajectory:
+    """Second-order Taylor interpolation of the law along the curve (the paper's method).
+
+    The recursion (:func:`_taylor_recursion`) runs over the whole motion for the time forms.
+    The arc-step form restarts it at every corner (a C0 break, :func:`c0_breaks`): a step
+    that would cross the corner ``u_b`` (at arc length ``s_b``) ends there, the corner is set
+    exactly, and the rest of the step, ``s_{k+1} - s_b``, starts from it with the next
+    span's derivatives. Across a corner the direction itself jumps: a recursion stepping over
+    it moved the tool off the corner, and a plan that stops there then left it at speed
+    (docs/reliability.md, finding 24). Each stretch between corners spreads its own miss
+    (``spread_end``; the module docstring); a plan stops at the corners, so the spread's
+    change of rate there happens at rest. Not at the other knots: splitting a step there
+    changes that one step's truncation (nanometres on the star at 0.1 mm steps) against its
+    neighbours', and the third difference shows it (a 25 % jerk spike measured). The
+    reported ``u`` is clipped to ``[u_min, u_max]`` and the last sample set to ``u_max``.
+
+    Parameters
+    ----------
+    curve : NurbsCurve
+    law : feedrate law
+    period : float, s
+        Sample period T > 0 (default 1 ms).
+    form : str
+        ``"arc-step"`` (default), ``"farouki-tsai"`` or ``"plain"`` (the module docstring).
+    spread_end : bool
+        Spread the end miss along the motion (default). False snaps it onto the last sample
+        (and, for the arc-step form, every stretch's onto its corner), as a bare recursion
+        does; that jump breaks jerk limits (kept for comparison).
+    arc : ArcLength, optional
+        The curve's arc-length map (the arc-step form computes it if not given, for the
+        corners' arc lengths); when given, the law must end at its length
+        (``LAW_LENGTH_RTOL``), as for :func:`interpolate_exact`.
+
+    Returns
+    -------
+    CartesianTrajectory
+        ``velocity``, ``acceleration`` and ``jerk`` are None; ``u_end_unsnapped`` is where the
+        recursion's last span ended by itself.
+    """
+    T = _check_period(period)
+    _check_form(form)
+    if arc is not None:
+        _check_law_length(law, float(arc.length))
+    state = _law_states(law, T)
+    s_end = float(law.evaluate(law.duration).s)
+    s = _path_positions(state.s, s_end)
+    steps, deltas = taylor_steps(replace(state, s=s), T, form)
+    u_min, u_max = curve.domain
+    if form != "arc-step":
+        u = _taylor_recursion(curve, u_min, steps, deltas)
+        u_raw = float(u[-1])
+        if spread_end and s_end > 0.0:
+            u = _spread(curve, u, u_raw, u_max, s / s_end)
+    else:
+        arc = arc_length(curve) if arc is None else arc
+        knots_u = c0_breaks(curve)
+        # the corners' arc lengths on the law's scale (the law ends at s_end, the curve at L)
+        knots_s = np.asarray(arc.s_of_u(knots_u), dtype=float) * (s_end / float(arc.length))
+        knots_s[0], knots_s[-1] = 0.0, s_end
+        u = np.empty(s.size)
+        u_raw = u_max
+        # sample k belongs to the stretch whose (start, end] holds s_k; s_k = 0 to the first
+        span = np.clip(np.searchsorted(knots_s, s, side="left") - 1, 0, knots_s.size - 2)
+        for i in np.unique(span):
+            k = np.flatnonzero(span == i)
+            lo_s, hi_s = knots_s[i], knots_s[i + 1]
+            piece = np.concatenate(([lo_s], s[k], [hi_s]))
+            piece_steps = np.diff(piece)
+            u_piece = _taylor_recursion(curve, float(knots_u[i]), piece_steps, piece_steps)
+            u_raw = float(u_piece[-1])
+            if spread_end and hi_s > lo_s:
+                u_piece = _spread(curve, u_piece, u_raw, float(knots_u[i + 1]),
+                                  (piece - lo_s) / (hi_s - lo_s))
+            u[k] = u_piece[1:-1]
+            u[k[s[k] >= hi_s]] = knots_u[i + 1]  # a sample on the corner (a stop) is on it
     u = np.clip(u, u_min, u_max)
     u[-1] = u_max
     position = _curve_derivatives(curve, u, 0)[0]
