@@ -474,6 +474,15 @@ def _fail_loudly(kind: str, run: object, scenario: Scenario) -> None:
         return
     # only the infeasible kind may return, and then flagged, with no plan
     assert kind == "infeasible", f"{kind}: the planner returned instead of raising"
+    if run is plan_variable_feedrate and outcome.plan is not None:
+        # The scaled joint jerk limits defeat every S-curve at the scenario's J_m (the rest
+        # jerk proof), but the variable planner may choose a far lower tangential jerk: the
+        # long run drew a case it served at 1.6e-4 m/s^3 (docs/reliability.md finding 25).
+        # A plan is then fine if it passes the reference check.
+        event(f"{kind}: variable plan below J_m")
+        assert max(outcome.plan.path_ratio.values()) <= 1 + PATH_LIMIT_RTOL
+        reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)
+        return
     event(f"{kind}: flagged")
     assert outcome.plan is None
     result = outcome.result
@@ -799,3 +808,51 @@ def test_regression_near_cusp_start_is_an_infeasible_verdict_with_its_reason() -
         plan_variable_feedrate(scenario)
     assert "inf" not in str(info.value).replace("Infeasible", "")
     assert _allowed_on_reachable(info.value, scenario)
+
+
+#: Drawn by the long pipeline run (2026-12-13, N = 2,000, the impossible-request property, kind
+#: "infeasible": the KR 16-2's joint jerk limits times 1e-5).
+LOW_JERK_CASE = {'degree': 3,
+ 'knots': [0.0, 0.0, 0.0, 0.0, 0.34454657117037435, 1.0, 1.0, 1.0, 1.0],
+ 'points': [[-0.0043797424806665455, -0.0014098701184302937, 0.0],
+            [-0.0024055211794280352, -0.0010823618265912729, 0.0],
+            [2.8340037527673412e-05, -5.0043162596468884e-05, 0.0],
+            [0.002145287545630465, 0.001119111957717055, 0.0],
+            [0.004463558219039858, 0.0013739653532106558, 0.0]],
+ 'weights': [0.6778831423999645, 1.453688119981615, 0.9098769009066657, 1.4917323105172926,
+             1.5367835036322086],
+ 'frame': [[0.9807947077425642, -0.022216982318756493, 0.1937734423516964,
+            0.7260850837741011],
+           [0.1950429215946535, 0.11172053054830679, -0.9744109922357335,
+            -0.29532976095188035],
+           [2.1321983485730435e-268, 0.9934912826747162, 0.11390817024843779,
+            0.6009872978923836],
+           [0.0, 0.0, 0.0, 1.0]],
+ 'velocity': [2.722713633111154, 2.722713633111154, 2.722713633111154, 5.759586531581287,
+              5.759586531581287, 10.733774899765127],
+ 'acceleration': [2.9670597283903604, 2.792526803190927, 3.141592653589793,
+                  6.1086523819801535, 6.1086523819801535, 11.344640137963141],
+ 'jerk': [0.00026179938779914946, 0.00026179938779914946, 0.00026179938779914946,
+          0.00026179938779914946, 0.00026179938779914946, 0.00026179938779914946],
+ 'F': 0.2,
+ 'A': 0.5,
+ 'J': 20.0,
+ 'T': 0.001}  # fmt: skip
+
+
+def test_regression_variable_planner_serves_scaled_jerk_limits_below_j_m() -> None:
+    """Found by test_impossible_requests_fail_loudly in the long run: the "infeasible" kind
+    scales the joint jerk limits by 1e-5, which defeats every S-curve at the scenario's J_m
+    (the constant planner's rest-jerk proof), but the variable planner may choose a far lower
+    tangential jerk, and served this case with a verified plan; the property had asserted
+    "no plan". The property now accepts a variable plan that passes the reference check
+    (docs/reliability.md finding 25)."""
+    scenario = scenario_from_case(LOW_JERK_CASE)
+    constant = plan_constant(scenario, feedrate_bounds=FEEDRATE_BOUNDS)
+    assert constant.plan is None and constant.result.rest_jerk_bound.ratio > 1.0
+    with time_budget(CASE_BUDGET_S):
+        outcome = plan_variable_feedrate(scenario)
+    assert outcome.plan is not None and outcome.plan.feasible
+    first = outcome.plan.law.pieces[0].law
+    assert first.jerk < 1e-3 * scenario.jerk  # the cap's own J, far below J_m
+    reference_check(scenario, outcome.plan, scenario.acceleration, scenario.jerk)
