@@ -22,6 +22,17 @@ def test_top_level_names_are_the_api() -> None:
         _ = nurbsplan.no_such_name  # type: ignore[attr-defined]
 
 
+def test_the_lazy_names_and_the_api_module_agree() -> None:
+    # nurbsplan._API (loaded on first use, so that the CLI starts fast) repeats the calls of
+    # nurbsplan.api.__all__ on purpose; this ties the two lists together.
+    from nurbsplan import _API, api
+
+    calls = [name for name in api.__all__ if callable(getattr(api, name))
+             and not isinstance(getattr(api, name), type)]
+    assert sorted(_API) == sorted(calls)
+    assert set(nurbsplan.__all__) >= set(_API)
+
+
 def test_load_scenario_reads_the_annotated_job() -> None:
     scenario = nurbsplan.load_scenario(EXAMPLE.parent / "job.toml")
     assert scenario.arc.length == pytest.approx(0.578567614, rel=1e-9)
