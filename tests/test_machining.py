@@ -217,3 +217,31 @@ def test_a_feedrate_change_at_a_tangent_joint_is_passed_under_each_blocks_cap() 
     # the paper's constant feedrate cuts the piece where F changes instead
     constant = plan_program(scenario, items, ProgramOptions(mode="constant"))
     assert sum(1 for p in constant.pieces if p.kind == "feed") == 3
+
+
+def test_a_start_at_a1_180_deg_takes_the_whole_turns_its_path_needs(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Regression: with a spindle 50 mm off A6 this pocket starts at A1 = +-180 deg and its
+    path turns on to 172.5 deg, which only the +180 deg branch keeps in A1's +-185 deg range.
+    The rapids used to end at -180 deg (the start pose alone), so the whole-program check
+    failed on a 360 deg jump (jerk ratio 4.8e8); the rapids now end where the contour's path
+    starts, and the program's start takes the first contour's whole turns (no 360 deg turn)."""
+    from nurbsplan.jobs import load_job
+    from nurbsplan.program_run import compute_program
+
+    (tmp_path / "p.ngc").write_text(
+        "G21 G90 G17 G64 P0.01\nF6000\nG0 Z5\nG0 X14 Y0\nG1 Z0 F600\nG1 X136 F6000\n"
+        "G3 X150 Y14 I0 J14\nG1 Y86\nG3 X136 Y100 I-14 J0\nG1 X14\nG3 X0 Y86 I0 J-14\n"
+        "G1 Y14\nG3 X14 Y0 I14 J0\nG0 Z5\nM2\n")
+    job = tmp_path / "job.toml"
+    job.write_text('[path]\nprogram = "p.ngc"\n[limits]\nfeedrate_max_mm_s = 100\n'
+                   "[placement]\ntool_xyz_mm = [50, 0, 100]\n")
+    plan = compute_program(load_job(job)).plans["variable"]
+    assert plan.feasible
+    q = plan.joints.q
+    assert abs(abs(np.degrees(q[0, 0])) - 180.0) < 1e-6  # the case: a start at A1 = +-180
+    cut = plan.motion != MOTIONS.index("rapid")
+    assert np.degrees(q[cut, 0]).min() < 173.0  # its path turns on past 180 - 7 deg
+    rapids = [p for p in plan.pieces if p.kind == "rapid"]
+    assert sum(p.duration for p in rapids[:2]) < 0.6  # a 360 deg turn of A1 takes > 2 s
+    lim = plan.report
+    assert lim.passed

@@ -122,13 +122,14 @@ def test_auto_configuration_plans_the_program_in_each_and_keeps_the_fastest(
     assert slot == back.start.configuration.slot
 
 
-def test_free_roll_in_a_program_job_is_refused_naming_the_field(
+def test_a_lead_tilt_table_in_a_program_job_is_refused_naming_the_field(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     job = _pocket(tmp_path)
-    job.write_text(job.read_text() + '[placement]\norientation = "free_roll"\n')
+    job.write_text(job.read_text() + "[placement.lead_tilt]\ns_mm = [0, 100]\n"
+                   "lead_deg = [0, 5]\n")
     assert main(["run", str(job), "-o", str(tmp_path / "out"), "-q"]) == 2
     err = capsys.readouterr().err
-    assert "placement.orientation" in err and "free_roll" in err and "pocket.dxf" in err
+    assert "placement" in err and "lead/tilt table" in err and "path.program" in err
     assert len(err.strip().splitlines()) == 1
 
 

@@ -86,8 +86,8 @@ def test_rolls_outside_the_margins_cost_no_plan(monkeypatch: pytest.MonkeyPatch)
     constant orientation is kept without being planned twice."""
     estimate = roll_search.time_estimate
 
-    def refuse(scenario, roll, s, floor=None):  # type: ignore[no-untyped-def]
-        value = estimate(scenario, roll, s, floor)
+    def refuse(scenario, roll, s, floor=None, seeded=False):  # type: ignore[no-untyped-def]
+        value = estimate(scenario, roll, s, floor, seeded)
         return value if roll is None else (*value[:3], 1.0)
 
     monkeypatch.setattr(roll_search, "time_estimate", refuse)

@@ -253,7 +253,6 @@ def parse_job(data: dict[str, Any], source: str, base_dir: Path) -> JobSpec:
     default_mode = "variable" if path_spec.program is not None else PlannerSpec().mode
     placement = _placement(top.table("placement"))
     _check_tool_axis(top, path_spec, placement)
-    _refuse_program_free_roll(path_spec, placement, source)
     job = JobSpec(
         name=name,
         source=source,
@@ -266,21 +265,29 @@ def parse_job(data: dict[str, Any], source: str, base_dir: Path) -> JobSpec:
         place=_place(top.table("place"), placement),
         output=_output(top.table("output")),
     )
+    _check_program_tool_axis(top, job)
     top.finish()
     return job
 
 
-def _refuse_program_free_roll(path: PathSpec, placement: PlacementSpec, source: str) -> None:
-    """Free roll is a spline over one path's arc length, searched by that path's plans; a
-    program is planned piece by piece from rest to rest, each piece starting in the pose the
-    one before ended in, so a roll would have to be searched piece by piece with its start
-    pinned: not done. Refused here rather than planned with the constant orientation."""
-    if path.program is not None and placement.orientation == "free_roll":
+def _check_program_tool_axis(top: Table, job: JobSpec) -> None:
+    """A program's pieces take constant lead/tilt angles (relative to each piece's path); a
+    table along s or an axis curve belongs to one curve. Lead and tilt need joint rapids: a
+    linear rapid (often straight up) has no path frame to lean the tool in."""
+    placement = job.placement
+    if job.path.program is None or placement.lead_tilt is None:
+        return
+    where = top.where("placement")
+    if placement.lead_tilt.s.size > 1:
         raise InvalidInputError(
-            f'{source}: placement.orientation: "free_roll" is not supported for a program '
-            f"(path.program = {path.program.name}): the roll is searched over one curve's arc "
-            'length, and a program is planned piece by piece; expected "constant" or '
-            '"tangent" (or plan each contour as a curve job)')
+            f"{where}: a lead/tilt table with path.program: the table runs along one curve's "
+            "arc length; expected constant placement.lead_deg/tilt_deg for a program (or plan "
+            "each contour as a curve job)")
+    if job.planner.rapids == "linear":
+        raise InvalidInputError(
+            f"{where}: lead/tilt angles with planner.rapids = \"linear\": a linear rapid has no "
+            "path frame to lean the tool in (a lift is along the workpiece normal); expected "
+            "planner.rapids = \"joint\"")
 
 
 def _path(t: Table, base_dir: Path) -> PathSpec:
@@ -498,10 +505,11 @@ def _check_tool_axis(top: Table, path: PathSpec, placement: PlacementSpec) -> No
         raise InvalidInputError(
             f"{where}: {given[0]} with orientation = \"tangent\"; expected orientation "
             "\"constant\" or \"free_roll\" (the tangent rule sets the tool axis itself)")
-    if path.program is not None:
+    if path.program is not None and path.axis_curve is not None:
         raise InvalidInputError(
-            f"{where}: {given[0]} with path.program: expected one curve (a program's pieces "
-            "are planned apart; docs/orientation.md)")
+            f"{where}: {given[0]} with path.program: an axis curve goes with one curve; "
+            "expected the tool axis of a program as I J K tool vectors on its G0/G1 blocks, or "
+            "constant placement.lead_deg/tilt_deg (docs/orientation.md)")
 
 
 def _limits(t: Table) -> PathLimitsSpec:

@@ -22,7 +22,16 @@ the joint angles where the previous one ended, and the program refuses a joint j
 pieces. The pieces' samples are joined on one grid ``t_k = k T`` (each piece starts at rest
 where the previous ended, so its first sample is dropped), and the **whole program** is
 checked once more by :func:`nurbsplan.limits.check_limits`: every joint, every sample,
-analytic derivatives and finite differences across the joins included.
+analytic derivatives and finite differences across the joins included
+(:func:`nurbsplan.program_plan.assemble`).
+
+Tool orientation: constant lead/tilt angles apply to every piece, relative to its own path
+(at an exact-stop corner the axis would turn at rest: refused as a joint jump naming the
+place). In free-roll mode (``ProgramOptions.roll``) each contour piece gets a roll searched by
+its planner's time, pinned at its start to the roll the piece before ended with, free after a
+joint rapid (:mod:`nurbsplan.program_roll`); a joint rapid that leads to a contour is planned
+after that contour's first piece, to end in its start pose. Rapids between rapids keep the
+tool orientation the move before ended in.
 """
 
 from __future__ import annotations
@@ -34,23 +43,30 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from nurbsplan.errors import InfeasibleError, InvalidInputError
+from nurbsplan.errors import InfeasibleError
 from nurbsplan.geometry.path import Path, Segment, make_path
 from nurbsplan.geometry.primitives import line_curve
-from nurbsplan.limits import LimitReport, check_limits
 from nurbsplan.pipeline import VerifiedPlan, plan_constant, plan_variable_feedrate
+from nurbsplan.program_plan import (
+    MOTIONS,
+    PlannedPiece,
+    ProgramPlan,
+    assemble,
+    contour_summary,
+    require_contiguous,
+)
+from nurbsplan.program_roll import RollLog, RollPolicy, choose_piece_roll, end_angle, hold
 from nurbsplan.programs.build import Contour, Item, Rapid
 from nurbsplan.progress import Fraction, monotone, part
-from nurbsplan.rapids import JointMove, plan_rapid
+from nurbsplan.rapids import plan_rapid
 from nurbsplan.robot.branch import IkOptions
-from nurbsplan.robot.joint_path import JointTrajectory, joint_path
+from nurbsplan.robot.joint_path import joint_path
 from nurbsplan.robot.opw import Configuration, opw_forward
+from nurbsplan.robot.tilt import LeadTilt
 from nurbsplan.scenario import Scenario, anchored
 
 FloatArray = NDArray[np.float64]
 
-#: Motion kinds of the samples, by code (the ``motion`` column).
-MOTIONS = ("feed", "rapid", "blend")
 
 #: Consecutive pieces must meet within this joint distance (rad).
 JOIN_ATOL_RAD = 1e-7
@@ -79,91 +95,9 @@ class ProgramOptions:
     rapids: RapidMode = "joint"
     rapid_feedrate: float = 0.5
     feedrate_bounds: tuple[float, float] = (1e-3, 0.5)
-
-
-@dataclass(frozen=True, eq=False)
-class PlannedPiece:
-    """One planned piece of the program.
-
-    Attributes
-    ----------
-    kind : "feed" | "rapid"
-    contour : int or None
-        The contour a feed piece belongs to.
-    source : str
-        The first block of the piece.
-    start_time : float
-        When it starts in the program (s).
-    duration : float
-        Its duration (s) on the sample grid.
-    plan : VerifiedPlan or None
-        A path piece's verified plan (feed pieces and linear rapids).
-    path : Path or None
-        Its path.
-    move : JointMove or None
-        A joint rapid's move.
-    """
-
-    kind: Literal["feed", "rapid"]
-    contour: int | None
-    source: str
-    start_time: float
-    duration: float
-    plan: VerifiedPlan | None = None
-    path: Path | None = None
-    move: JointMove | None = None
-
-
-@dataclass(frozen=True, eq=False)
-class ProgramPlan:
-    """A whole program, planned and checked.
-
-    Attributes
-    ----------
-    pieces : tuple of PlannedPiece
-    joints : JointTrajectory
-        Every sample of the program; ``s`` is the distance the TCP has travelled (m), ``u``
-        the curve parameter within the current piece (NaN during joint rapids).
-    position : ndarray, shape (n, 3)
-        TCP in the workpiece frame (m).
-    feedrate, acceleration, jerk : ndarray, shape (n,)
-        Tangential motion along the path (m/s, m/s^2, m/s^3); NaN during joint rapids.
-    motion : ndarray of int, shape (n,)
-        Index into :data:`MOTIONS`.
-    block : ndarray of int, shape (n,)
-        Index into :attr:`sources`.
-    sources : tuple of str
-    report : LimitReport
-        The independent check of the whole program.
-    mode : str
-    planning_time : float
-    configuration : Configuration or None
-        The IK configuration of the whole program.
-    """
-
-    pieces: tuple[PlannedPiece, ...]
-    joints: JointTrajectory
-    position: FloatArray
-    feedrate: FloatArray
-    acceleration: FloatArray
-    jerk: FloatArray
-    motion: NDArray[np.intp]
-    block: NDArray[np.intp]
-    sources: tuple[str, ...]
-    report: LimitReport
-    mode: str
-    planning_time: float
-    configuration: Configuration | None = None
-
-    @property
-    def duration(self) -> float:
-        """Program time (s): the last sample's time."""
-        return float(self.joints.t[-1])
-
-    @property
-    def feasible(self) -> bool:
-        """Whether the whole program passed the independent check."""
-        return bool(self.report.passed)
+    #: With a base scenario in free-roll mode: how each piece's roll is searched
+    #: (:mod:`nurbsplan.program_roll`); None plans the constant orientation.
+    roll: RollPolicy | None = None
 
 
 def _configured(base: Scenario, path: Path, feedrate: float, seed: FloatArray | None,
@@ -219,11 +153,16 @@ def _plan_path(
 def _ik_at(base: Scenario, start: np.ndarray, end: np.ndarray, seed: FloatArray,
            configuration: object) -> FloatArray:
     """Joint angles at ``end`` (workpiece frame) on the program's configuration, next to
-    ``seed``: the end of the straight line from ``start``."""
+    ``seed``, with the tool orientation of ``seed`` (a rapid keeps the orientation the move
+    before ended in): the end of the straight line from ``start``."""
     line = make_path([Segment(line_curve(start, end), "line")])
     options = IkOptions(configuration=configuration,  # type: ignore[arg-type]
                         seed=tuple(float(x) for x in seed))
-    jp = joint_path(line.curve, base.robot, base.placement, np.array([line.length]),
+    rotation = (opw_forward(base.robot.opw, seed[None, :])[0] @ base.placement.tool_in_flange
+                )[:3, :3]
+    placement = replace(base.placement, orientation="constant", roll=None, tool_axis=None,
+                        tool_rotation_in_base=rotation)
+    jp = joint_path(line.curve, base.robot, placement, np.array([line.length]),
                     arc=line.arc, options=options)
     result: FloatArray = jp.q[-1]
     return result
@@ -257,193 +196,174 @@ def plan_program(
     pieces: list[PlannedPiece] = []
     q_prev: FloatArray | None = None
     clock = 0.0
+    rolls = RollLog() if options.roll is not None and base.placement.orientation == "free_roll" \
+        else None
+    psi: float | None = None  # the roll where the last move ended (None: free, a joint rapid)
+    ahead: dict[int, tuple[Scenario, VerifiedPlan]] = {}  # a contour's first piece, planned
+    # before the joint rapid that goes to its start pose
+
+    def plan_piece(sc: Scenario, label: str, within: Fraction | None,
+                   rapid_from: FloatArray | None = None) -> tuple[Scenario, VerifiedPlan]:
+        if rolls is None:
+            return sc, _plan_path(sc, options, label, within)
+        assert options.roll is not None
+
+        def approach(r: Scenario) -> float:
+            assert rapid_from is not None
+            return float(plan_rapid(rapid_from, _start_pose(r), base.limits, period).t[-1])
+
+        return choose_piece_roll(sc, psi, lambda r: _plan_path(r, options, label, within),
+                                 options.roll, label, rolls,
+                                 None if rapid_from is None else approach)
+
     share = 1.0 / (len(items) + 1)  # per item; the last share: assembling and the check
     for k, item in enumerate(items):
         if progress is not None and k:
             progress(k * share)
         if isinstance(item, Contour):
-            paths = item.pieces(at_feed_changes=options.mode == "constant")
+            paths = _pieces(item, base, options)
             for j, path in enumerate(paths):
                 where = (f"contour {item.index + 1} (from {path.segments[0].source})"
                          if path.segments[0].source else f"contour {item.index + 1}")
-                cap, caps = (_block_caps(path, base.feedrate_max) if options.mode == "variable"
-                             else (_piece_cap(path), None))
-                sc = _configured(base, path, cap, q_prev, configuration, caps)
+                label = where if j == 0 else f"{where}, piece {j + 1}"
+                if j == 0 and k in ahead:
+                    sc, plan = ahead.pop(k)
+                else:
+                    sc = _piece_scenario(base, path, options, q_prev, configuration)
+                    within = part(progress, (k + j / len(paths)) * share,
+                                  (k + (j + 1) / len(paths)) * share)
+                    sc, plan = plan_piece(sc, label, within)
                 assert sc.ik is not None
                 configuration = sc.ik.configuration
-                _check_join(q_prev, np.asarray(sc.ik.seed), where)
-                within = part(progress, (k + j / len(paths)) * share,
-                              (k + (j + 1) / len(paths)) * share)
-                plan = _plan_path(sc, options, where if j == 0 else f"{where}, piece {j + 1}",
-                                  within)  # fmt: skip
+                _check_join(q_prev, plan.joints.q[0], where, sc)
                 pieces.append(PlannedPiece("feed", item.index, path.segments[0].source, clock,
                                            float(plan.joints.t[-1]), plan=plan, path=path))
                 clock += float(plan.joints.t[-1])
                 q_prev = plan.joints.q[-1]
+                psi = end_angle(sc)
             continue
         rapid: Rapid = item
         a, b = np.asarray(rapid.start, float), np.asarray(rapid.end, float)
         if options.rapids == "linear":
             path = make_path([Segment(line_curve(a, b), "line", rapid.source)])
             sc = _configured(base, path, options.rapid_feedrate, q_prev, configuration)
+            if rolls is not None:  # the roll is held along a linear rapid
+                sc = hold(_seeded(sc, q_prev), 0.0 if psi is None else psi)
+                psi = 0.0 if psi is None else psi
             assert sc.ik is not None
             configuration = sc.ik.configuration
-            _check_join(q_prev, np.asarray(sc.ik.seed), rapid.source)
             plan = _plan_path(replace(sc, feedrate_max=options.rapid_feedrate), options,
                               rapid.source)
+            _check_join(q_prev, plan.joints.q[0], rapid.source, sc)
             pieces.append(PlannedPiece("rapid", None, rapid.source, clock,
                                        float(plan.joints.t[-1]), plan=plan, path=path))
             clock += float(plan.joints.t[-1])
             q_prev = plan.joints.q[-1]
             continue
-        if q_prev is None:  # a program that starts with a rapid: its start pose
+        if q_prev is None:  # a program that starts with a rapid: its start pose, with the
+            # whole turns (A1, A4, A6) nearest to the first contour's start: no needless turn
+            towards = _first_contour_start(base, items, options, configuration)
             first = _configured(base, make_path([Segment(line_curve(a, b), "line")]),
-                                base.feedrate_max, None, configuration)
+                                base.feedrate_max, towards, configuration)
             assert first.ik is not None
             q_prev = np.asarray(first.ik.seed, float)
             configuration = first.ik.configuration
-        target = _rapid_target(base, items, k, a, b, q_prev, configuration)
+        nxt = items[k + 1] if k + 1 < len(items) else None
+        if isinstance(nxt, Contour):  # the rapid ends where the next contour starts
+            path = _pieces(nxt, base, options)[0]
+            sc = _piece_scenario(base, path, options, q_prev, configuration)
+            if rolls is not None:  # its roll first: a joint rapid reaches any start pose
+                psi = None
+                label = f"contour {nxt.index + 1} (from {path.segments[0].source})"
+                ahead[k + 1] = sc, _ = plan_piece(sc, label, None, q_prev)
+            target = _start_pose(sc)
+        else:
+            target = _ik_at(base, a, b, q_prev, configuration)
         move = plan_rapid(q_prev, target, base.limits, period)
         pieces.append(PlannedPiece("rapid", None, rapid.source, clock,
                                    float(move.t[-1]), move=move))
         clock += float(move.t[-1])
         q_prev = move.q[-1]
-    whole = _assemble(base, pieces, options, time.perf_counter() - start_clock, configuration)
+    whole = assemble(base, pieces, options.mode, time.perf_counter() - start_clock, configuration,
+                      rolls)
     if progress is not None:
         progress(1.0)
     return whole
 
 
-def _rapid_target(base: Scenario, items: tuple[Item, ...], k: int, a: np.ndarray,
-                  b: np.ndarray, q_prev: FloatArray, configuration: object) -> FloatArray:
-    """The joint angles a joint rapid ends at: the next contour's start pose where it
-    begins, else the pose at the rapid's end point."""
-    nxt = items[k + 1] if k + 1 < len(items) else None
-    if isinstance(nxt, Contour):
-        path = nxt.pieces()[0]
-        sc = _configured(base, path, _piece_cap(path), q_prev, configuration)
-        assert sc.ik is not None
-        return np.asarray(sc.ik.seed, float)
-    return _ik_at(base, a, b, q_prev, configuration)
+def _piece_scenario(base: Scenario, path: Path, options: ProgramOptions,
+                    q_prev: FloatArray | None, configuration: object) -> Scenario:
+    """A contour piece's scenario: its feedrate caps, anchored on the program's configuration
+    next to ``q_prev``; in free-roll mode its IK seed stays ``q_prev`` (a roll is planned on
+    the branch nearest to where the move before ended)."""
+    cap, caps = (_block_caps(path, base.feedrate_max) if options.mode == "variable"
+                 else (_piece_cap(path), None))
+    sc = _configured(base, path, cap, q_prev, configuration, caps)
+    if options.roll is not None and base.placement.orientation == "free_roll":
+        sc = _seeded(sc, q_prev)
+    return sc
 
 
-def _check_join(q_prev: FloatArray | None, q_next: FloatArray, where: str) -> None:
+def _pieces(contour: Contour, base: Scenario, options: ProgramOptions) -> tuple[Path, ...]:
+    """A contour's pieces: cut at its stops; in constant mode where F changes too (one F per
+    S-curve); with lead/tilt angles at its G1 joints too (the tool axis's rate jumps with the
+    curvature there, and with it the joint velocities, which only a stop can take)."""
+    axis = base.placement.tool_axis
+    tilted = isinstance(axis, LeadTilt) and not axis.is_zero
+    return contour.pieces(at_feed_changes=options.mode == "constant", at_g1=tilted)
+
+
+def _first_contour_start(base: Scenario, items: tuple[Item, ...], options: ProgramOptions,
+                         configuration: object) -> FloatArray | None:
+    """The start pose of the program's first contour, anchored on its own (None: none)."""
+    contour = next((i for i in items if isinstance(i, Contour)), None)
+    if contour is None:
+        return None
+    path = _pieces(contour, base, options)[0]
+    return _start_pose(_configured(base, path, _piece_cap(path), None, configuration))
+
+
+def _seeded(sc: Scenario, q_prev: FloatArray | None) -> Scenario:
+    assert sc.ik is not None
+    if q_prev is None:
+        return sc
+    return replace(sc, ik=IkOptions(configuration=sc.ik.configuration,
+                                    seed=tuple(float(x) for x in q_prev)))
+
+
+def _start_pose(sc: Scenario) -> FloatArray:
+    assert sc.ik is not None and sc.ik.seed is not None
+    return np.asarray(sc.ik.seed, float)
+
+
+def _check_join(q_prev: FloatArray | None, q_next: FloatArray, where: str,
+                sc: Scenario | None = None) -> None:
     if q_prev is None:
         return
     jump = np.abs(np.asarray(q_next) - q_prev)
     i = int(np.argmax(jump))
     if jump[i] > JOIN_ATOL_RAD:
+        why = ""
+        if sc is not None and sc.placement.tool_axis is not None:
+            why = (f" ({sc.placement.tool_axis.describe()}: at an exact-stop corner the tool "
+                   "axis turns with the path; blend the corners, limits.corner_tolerance_um "
+                   "or G64 P, for a tool axis that turns smoothly)")
+        elif sc is not None and sc.placement.orientation == "tangent":
+            why = " (tangent orientation: the tangent turns at an exact-stop corner)"
         raise InfeasibleError(
             f"{where}: joint {i + 1} would jump by {np.degrees(jump[i]):.6g} deg where it "
-            "starts (the tool orientation differs from where the move before ended); expected "
-            "consecutive moves to meet in the same pose"
+            "starts (the tool orientation differs from where the move before ended" + why
+            + "); expected consecutive moves to meet in the same pose"
         )
 
 
-def _assemble(base: Scenario, pieces: list[PlannedPiece], options: ProgramOptions,
-              planning_time: float, configuration: Configuration | None) -> ProgramPlan:
-    sources: list[str] = []
-    index: dict[str, int] = {}
-
-    def source_id(name: str) -> int:
-        if name not in index:
-            index[name] = len(sources)
-            sources.append(name)
-        return index[name]
-
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in (
-        "t", "s", "u", "q", "qd", "qdd", "qddd", "x", "v", "a", "j", "motion", "block")}
-    travelled = 0.0
-    for n, piece in enumerate(pieces):
-        drop = 0 if n == 0 else 1
-        if piece.plan is not None:
-            plan = piece.plan
-            assert piece.path is not None
-            jt, c = plan.joints, plan.cartesian
-            seg = piece.path.segment_index(c.s)
-            if piece.kind == "rapid":
-                motion = np.full(len(seg), 1)
-                block = np.full(len(seg), source_id(piece.source))
-            else:
-                kinds = np.array([2 if s.kind == "blend" else 0 for s in piece.path.segments])
-                ids = np.array([source_id(s.source) for s in piece.path.segments])
-                motion, block = kinds[seg], ids[seg]
-            values = dict(t=jt.t, s=travelled + c.s, u=c.u, q=jt.q, qd=jt.qd, qdd=jt.qdd,
-                          qddd=jt.qddd, x=c.position, v=c.sd, a=c.sdd, j=c.sddd,
-                          motion=motion, block=block)
-            travelled += float(c.s[-1])
-        else:
-            move = piece.move
-            assert move is not None
-            x = _tcp_in_workpiece(base, move.q)
-            step = np.concatenate([[0.0], np.linalg.norm(np.diff(x, axis=0), axis=1)])
-            nan = np.full(len(move.t), np.nan)
-            values = dict(t=move.t, s=travelled + np.cumsum(step), u=nan, q=move.q,
-                          qd=move.qd, qdd=move.qdd, qddd=move.qddd, x=x, v=nan, a=nan, j=nan,
-                          motion=np.full(len(move.t), 1),
-                          block=np.full(len(move.t), source_id(piece.source)))
-            travelled += float(np.sum(step))
-        for key, value in values.items():
-            arr = np.asarray(value)
-            if key == "t":
-                arr = arr + piece.start_time
-            parts[key].append(arr[drop:])
-    cat = {k: np.concatenate(v) for k, v in parts.items()}
-    n = len(cat["t"])
-    t: FloatArray = np.arange(n, dtype=float) * base.period  # the grids line up; no round-off
-    joints = JointTrajectory(t, cat["s"], cat["u"], cat["q"], cat["qd"], cat["qdd"],
-                             cat["qddd"], base.period)
-    report = check_limits(joints, base.limits)
-    program = ProgramPlan(tuple(pieces), joints, cat["x"], cat["v"], cat["a"], cat["j"],
-                          cat["motion"].astype(np.intp), cat["block"].astype(np.intp),
-                          tuple(sources), report, options.mode, planning_time, configuration)
-    if not program.feasible:
-        raise InfeasibleError(f"the planned program failed the independent sample check: "
-                              f"{report.summary()}")
-    return program
-
-
-def _tcp_in_workpiece(base: Scenario, q: FloatArray) -> FloatArray:
-    """TCP positions (m, workpiece frame) of joint samples ``q`` (n, 6), by forward
-    kinematics."""
-    flange = opw_forward(base.robot.opw, q)
-    tcp = flange @ base.placement.tool_in_flange
-    inv = np.linalg.inv(base.placement.workpiece_in_base)
-    result: FloatArray = tcp[:, :3, 3] @ inv[:3, :3].T + inv[:3, 3]
-    return result
-
-
-def contour_summary(plan: ProgramPlan) -> list[dict[str, object]]:
-    """Per contour: length (m), machining time (s), and the binding limit of its pieces."""
-    out: dict[int, dict[str, object]] = {}
-    for piece in plan.pieces:
-        if piece.kind != "feed" or piece.plan is None or piece.contour is None:
-            continue
-        entry = out.setdefault(piece.contour, {"contour": piece.contour + 1, "length": 0.0,
-                                               "time": 0.0, "pieces": 0, "worst": -1.0,
-                                               "binding": "", "first_block": piece.source})
-        entry["length"] = float(entry["length"]) + float(piece.plan.cartesian.s[-1])  # type: ignore[arg-type]
-        entry["time"] = float(entry["time"]) + piece.duration  # type: ignore[arg-type]
-        entry["pieces"] = int(entry["pieces"]) + 1  # type: ignore[call-overload]
-        report = piece.plan.report
-        if report.max_ratio > float(entry["worst"]):  # type: ignore[arg-type]
-            quantity, joint = report.worst
-            entry["worst"] = report.max_ratio
-            entry["binding"] = f"A{joint + 1} {quantity}"
-    return [out[k] for k in sorted(out)]
-
-
-def require_contiguous(items: tuple[Item, ...]) -> None:
-    """Refuse a program whose moves do not follow each other (a reader's defect)."""
-    end: np.ndarray | None = None
-    for item in items:
-        if isinstance(item, Contour):
-            a = item.path.curve.evaluate(item.path.curve.domain[0])
-            b = item.path.curve.evaluate(item.path.curve.domain[1])
-            src = item.path.segments[0].source
-        else:
-            a, b, src = np.asarray(item.start), np.asarray(item.end), item.source
-        if end is not None and float(np.linalg.norm(a - end)) > 1e-9:
-            raise InvalidInputError(f"{src}: starts {np.linalg.norm(a - end) * 1e3:.6g} mm from "
-                                    "where the move before ended; expected a continuous program")
-        end = b
+__all__ = [
+    "JOIN_ATOL_RAD",
+    "MOTIONS",
+    "PlannedPiece",
+    "ProgramOptions",
+    "ProgramPlan",
+    "contour_summary",
+    "plan_program",
+    "require_contiguous",
+]

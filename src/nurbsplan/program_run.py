@@ -32,6 +32,7 @@ from nurbsplan.errors import InfeasibleError, NurbsplanError
 from nurbsplan.io.tables import ChunkedTable
 from nurbsplan.jobs import JobSpec
 from nurbsplan.machining import MOTIONS, ProgramOptions, ProgramPlan, contour_summary, plan_program
+from nurbsplan.program_roll import RollPolicy, objective_for
 from nurbsplan.programs.build import Contour, Item, Rapid, program_path
 from nurbsplan.programs.load import is_modal, load_program
 from nurbsplan.programs.moves import Program
@@ -145,9 +146,13 @@ def _plan_modes(job: JobSpec, scenario: Scenario, items: tuple[Item, ...],
         progress(f"{label} ...")
         t0 = time.perf_counter()
         try:
-            with stage(progress, label) as fraction:
-                plans[mode] = plan_program(scenario, items, options, configuration,
-                                           progress=fraction)
+            if scenario.placement.orientation == "free_roll":
+                plans[mode] = _plan_rolled(job, scenario, items, options, configuration,
+                                           result, progress, label)
+            else:
+                with stage(progress, label) as fraction:
+                    plans[mode] = plan_program(scenario, items, options, configuration,
+                                               progress=fraction)
         except NurbsplanError as exc:
             if len(modes) == 1:
                 raise
@@ -156,6 +161,43 @@ def _plan_modes(job: JobSpec, scenario: Scenario, items: tuple[Item, ...],
         result.timings[mode] = result.timings.get(mode, 0.0) + elapsed
         progress(f"{mode}: {elapsed:.2f} s")
     return plans, failures
+
+
+def _plan_rolled(job: JobSpec, scenario: Scenario, items: tuple[Item, ...],
+                 options: ProgramOptions, configuration: Configuration | None,
+                 result: ProgramRunResult, progress: Progress, label: str) -> ProgramPlan:
+    """Free roll: the program with the constant orientation and with a roll per piece
+    (:mod:`nurbsplan.program_roll`), each checked as a whole; the faster is kept (a tie keeps
+    the constant orientation), so free roll is never slower. Raises when neither plans."""
+    policy = RollPolicy(objective_for(options.mode, options.feedrate_bounds),
+                        job.planner.roll_evaluations)
+    entry: dict[str, Any] = {"budget_per_piece": policy.budget, "messages": {}}
+    outcomes: dict[str, ProgramPlan] = {}
+    for kind, opts in (("constant", options), ("free_roll", replace(options, roll=policy))):
+        try:
+            with stage(progress, f"{label}, {kind.replace('_', ' ')}") as fraction:
+                outcomes[kind] = plan_program(scenario, items, opts, configuration,
+                                              progress=fraction)
+        except NurbsplanError as exc:
+            entry["messages"][kind] = str(exc)
+    if not outcomes:
+        raise InfeasibleError("; ".join(f"{k}: {m}" for k, m in entry["messages"].items()))
+    kept = min(outcomes, key=lambda k: (outcomes[k].duration, k != "constant"))
+    entry["kept"] = kept
+    entry["machining_time_s"] = {k: _num(p.duration) for k, p in outcomes.items()}
+    rolled = outcomes.get("free_roll")
+    if rolled is not None and rolled.rolls is not None:
+        entry["planner_evaluations"] = rolled.rolls.evaluations
+        entry["search_time_s"] = _num(rolled.rolls.search_time, 4)
+        entry["pieces"] = rolled.rolls.pieces
+        result.timings["free_roll_search"] = (result.timings.get("free_roll_search", 0.0)
+                                              + rolled.rolls.search_time)
+    if "free_roll" in outcomes and "constant" in outcomes and kept == "constant":
+        entry["messages"]["free_roll"] = (
+            f"the rolled program ({outcomes['free_roll'].duration:.6g} s) is not faster than "
+            f"the constant orientation's ({outcomes['constant'].duration:.6g} s): the constant "
+            "orientation is kept")
+    return replace(outcomes[kept], roll_choice=entry)
 
 
 def _feasible(modes: _Modes) -> _Modes:
@@ -232,6 +274,9 @@ def program_summary(result: ProgramRunResult) -> dict[str, Any]:
         },
         "simulation": "not run for programs (single-curve jobs only)",
     } | setup_facts(result.job, result.scenario)
+    rolls = {m: p.roll_choice for m, p in result.plans.items() if p.roll_choice is not None}
+    if rolls:
+        out["orientation"] = {"free_roll": rolls}
     out["configuration"] = (result.configurations.summary() if result.configurations is not None
                             else program_configuration(result.scenario))
     for mode in ("constant", "variable"):

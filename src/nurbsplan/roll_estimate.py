@@ -82,16 +82,19 @@ def roll_grid(scenario: Scenario) -> np.ndarray:
 
 
 def time_estimate(scenario: Scenario, roll: RollSpline | None, s: np.ndarray,
-                  floor: tuple[float, np.ndarray] | None = None
+                  floor: tuple[float, np.ndarray] | None = None, seeded: bool = False
                   ) -> tuple[float, float, np.ndarray, float]:
     """``(T_est, min |A5|, clearance, penalty)`` of the scenario with ``roll`` (module
     docstring): ``clearance`` (6,) is each joint's least distance to its limits over its range;
     the penalty grows as |A5| or a clearance falls below the margins, or below ``floor``
     (``(|A5|, clearance)`` of the constant orientation) where that is lower. A path that cannot
-    be followed (unreachable, singular, out of range) raises."""
+    be followed (unreachable, singular, out of range) raises. ``seeded``: the IK branch nearest
+    to the scenario's seed (a program piece starting where the one before ended), else the
+    configuration's own."""
     placement = replace(scenario.placement, orientation="free_roll", roll=roll)
     assert scenario.ik is not None
-    options = IkOptions(configuration=scenario.ik.configuration)
+    options = IkOptions(configuration=scenario.ik.configuration,
+                        seed=scenario.ik.seed if seeded else None)
     jp = joint_path(scenario.curve, scenario.robot, placement, s, arc=scenario.arc,
                     options=options)
     lim = scenario.limits
@@ -116,20 +119,32 @@ def time_estimate(scenario: Scenario, roll: RollSpline | None, s: np.ndarray,
     return estimate, a5, clearance, penalty
 
 
-def optimise_roll(scenario: Scenario, coefficients: int = ROLL_COEFFICIENTS) -> RollResult:
-    """The roll minimising the time estimate within the margins (module docstring)."""
+def optimise_roll(scenario: Scenario, coefficients: int = ROLL_COEFFICIENTS,
+                  pinned: float | None = None, seeded: bool = False) -> RollResult:
+    """The roll minimising the time estimate within the margins (module docstring).
+
+    ``pinned``: the roll at s = 0 is fixed to this angle (rad; a program piece that starts
+    where the one before ended), and the reference is the roll held there (a uniform roll of
+    ``pinned``) instead of the constant orientation; the IK branch is then the one nearest to
+    the scenario's seed (as with ``seeded``).
+    """
     start = time.perf_counter()
     s = roll_grid(scenario)
-    base, a5_constant, clearance_constant, _ = time_estimate(scenario, None, s)
+    seeded = seeded or pinned is not None
+    hold = None if not pinned else RollSpline(scenario.arc.length, np.full(coefficients, pinned))
+    base, a5_constant, clearance_constant, _ = time_estimate(scenario, hold, s, seeded=seeded)
     floor = (a5_constant, clearance_constant)
     count = 0
+
+    def full(x: np.ndarray) -> np.ndarray:
+        return x if pinned is None else np.concatenate([[pinned], x])
 
     def cost(x: np.ndarray) -> float:
         nonlocal count
         count += 1
         try:
             estimate, _, _, penalty = time_estimate(
-                scenario, RollSpline(scenario.arc.length, x), s, floor)
+                scenario, RollSpline(scenario.arc.length, full(x)), s, floor, seeded)
         except NurbsplanError:
             return _PENALTY * base
         return estimate / base + _PENALTY * penalty
@@ -137,23 +152,29 @@ def optimise_roll(scenario: Scenario, coefficients: int = ROLL_COEFFICIENTS) -> 
     # The estimate is a minimum over joints and limits, so it has kinks where a local method
     # stalls (Powell stops at zero roll on the star with a tool offset though a uniform roll
     # of 3 rad is 2.4 % faster): scan uniform rolls first, then Nelder-Mead from the best.
-    x0 = np.zeros(coefficients)
-    scan = [np.full(coefficients, a) for a in np.linspace(-np.pi, np.pi, ROLL_SCAN + 1)[1:]]
+    # With a pinned start the scan is of rolls turning at a constant rate from the pinned
+    # angle to the scanned one's sum.
+    free = coefficients if pinned is None else coefficients - 1
+    x0 = np.zeros(free) if pinned is None else np.full(free, pinned)
+    ramp = np.ones(free) if pinned is None else np.linspace(0.0, 1.0, coefficients)[1:]
+    scan = [x0 + a * ramp for a in np.linspace(-np.pi, np.pi, ROLL_SCAN + 1)[1:]]
     start_x = min([x0, *scan], key=cost)
-    simplex = np.vstack([start_x, start_x + ROLL_SIMPLEX_STEP * np.eye(coefficients)])
+    simplex = np.vstack([start_x, start_x + ROLL_SIMPLEX_STEP * np.eye(free)])
     found = minimize(cost, start_x, method="Nelder-Mead",
                      options={"maxfev": ROLL_MAX_EVALUATIONS, "initial_simplex": simplex,
                               "xatol": 1e-3, "fatol": 1e-5})
     best = min((found.x, cost(found.x)), (start_x, cost(start_x)), key=lambda p: p[1])
-    x = best[0] if best[1] < 1.0 else x0  # the constant orientation costs exactly 1
-    roll = RollSpline(scenario.arc.length, x)
-    estimate, a5, _, _ = time_estimate(scenario, roll, s)
+    x = best[0] if best[1] < 1.0 else x0  # the reference costs exactly 1
+    roll = RollSpline(scenario.arc.length, full(x))
+    estimate, a5, _, _ = time_estimate(scenario, roll, s, seeded=seeded)
     return RollResult(roll, estimate, base, a5, count, time.perf_counter() - start)
 
 
-def with_roll(scenario: Scenario, roll: RollSpline | None) -> Scenario:
-    """The scenario in free-roll mode with ``roll``, anchored anew in its configuration."""
+def with_roll(scenario: Scenario, roll: RollSpline | None, seeded: bool = False) -> Scenario:
+    """The scenario in free-roll mode with ``roll``, anchored anew in its configuration (with
+    ``seeded``, on the branch nearest to the scenario's seed: a program piece)."""
     assert scenario.ik is not None
     placement = replace(scenario.placement, orientation="free_roll", roll=roll)
+    seed = scenario.ik.seed if seeded else None
     return anchored(replace(scenario, placement=placement,
-                            ik=IkOptions(configuration=scenario.ik.configuration)))
+                            ik=IkOptions(configuration=scenario.ik.configuration, seed=seed)))

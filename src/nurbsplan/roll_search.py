@@ -39,6 +39,7 @@ local, budget-bounded improvement, never a proven optimum.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -247,6 +248,9 @@ def search_roll(
     objective: RollObjective,
     start: FloatArray | None = None,
     budget: int = ROLL_EVALUATIONS,
+    pinned: float | None = None,
+    seeded: bool = False,
+    approach: Callable[[Scenario], float] | None = None,
 ) -> RollSearch:
     """The roll minimising ``planner``'s machining time within the margins (module docstring).
 
@@ -260,11 +264,25 @@ def search_roll(
         A roll to start from besides the constant orientation (the estimate's best).
     budget : int
         Largest number of planner evaluations, >= 1 (the constant orientation is the first).
+    pinned : float, optional
+        The roll at s = 0 is fixed to this angle (rad): a program piece that starts at rest
+        where the one before ended. The reference ("constant") trial is then the roll held at
+        that angle, the scan is of rolls turning at a constant rate from it, and the search
+        moves the other coordinates only; the IK branch is the one nearest to the scenario's
+        seed (as with ``seeded``).
+    seeded : bool
+        Plan every roll on the IK branch nearest to the scenario's seed (a program piece).
+    approach : callable, optional
+        ``approach(rolled scenario) -> s``: a time added to every feasible roll's, the time to
+        reach its start pose (a program's joint rapid to a piece whose start is free).
     """
     clock = time.perf_counter()
     k = ROLL_COEFFICIENTS if start is None else int(np.asarray(start).size)
+    seeded = seeded or pinned is not None
+    reference = np.zeros(k) if pinned is None else np.full(k, float(pinned))
     s = roll_grid(scenario)
-    _, a5_constant, clearance_constant, _ = time_estimate(scenario, None, s)
+    hold = RollSpline(scenario.arc.length, reference) if np.any(reference) else None
+    _, a5_constant, clearance_constant, _ = time_estimate(scenario, hold, s, seeded=seeded)
     floor = (a5_constant, clearance_constant)
     cache: dict[bytes, RollTrial] = {}
     counts = {"planned": 0, "refused": 0}
@@ -278,8 +296,8 @@ def search_roll(
             return RollTrial(c, np.inf, _IK_VIOLATION, "budget spent")
         roll = RollSpline(scenario.arc.length, c) if np.any(c) else None
         try:
-            if roll is not None:
-                _, _, _, penalty = time_estimate(scenario, roll, s, floor)
+            if roll is not None and key != reference.tobytes():
+                _, _, _, penalty = time_estimate(scenario, roll, s, floor, seeded)
                 if penalty > 0.0:
                     counts["refused"] += 1
                     cache[key] = RollTrial(
@@ -289,7 +307,7 @@ def search_roll(
                         "outside the wrist or joint-range margins",
                     )
                     return cache[key]
-            rolled = with_roll(scenario, roll)
+            rolled = with_roll(scenario, roll, seeded)
         except NurbsplanError as exc:
             counts["refused"] += 1
             cache[key] = RollTrial(c, np.inf, _IK_VIOLATION, str(exc))
@@ -297,17 +315,22 @@ def search_roll(
         counts["planned"] += 1
         try:
             duration, violation, reason = planner_time(rolled, objective)
+            if approach is not None and violation == 0.0:
+                duration += approach(rolled)
         except NurbsplanError as exc:
             duration, violation, reason = np.inf, _PLAN_VIOLATION_CAP, str(exc)
         cache[key] = RollTrial(c, duration, violation, reason)
         return cache[key]
 
-    constant = trial(np.zeros(k))
-    first = constant if start is None or not np.any(start) else trial(np.asarray(start))
+    constant = trial(reference)
+    given = start is not None and np.any(np.asarray(start) != reference)
+    first = trial(np.asarray(start)) if given else constant
     # uniform rolls move the whole arm (a tool off the A6 axis circles about the tool axis)
     # and a local search in 8 coordinates rarely gets far on a few dozen plans: scan them
+    # (with a pinned start: rolls turning at a constant rate from the pinned angle)
+    ramp = np.ones(k) if pinned is None else np.linspace(0.0, 1.0, k)
     scanned = [
-        trial(np.full(k, a))
+        trial(reference + a * ramp)
         for a in np.linspace(-np.pi, np.pi, SEARCH_SCAN + 1)[1:]
         if abs(a) > 1e-9
     ]
@@ -326,15 +349,20 @@ def search_roll(
             # refused rolls cost no planner call: the planner budget is counted in trial()
             max_evaluations=4 * budget + 16,
         )
+        free = slice(0, k) if pinned is None else slice(1, k)
+
+        def coefficients(z: FloatArray) -> FloatArray:
+            return _coefficients(z if pinned is None else np.concatenate([[pinned], z]))
+
         found = pattern_search(
-            lambda z: trial(_coefficients(z)).machining_time,
-            _coordinates(best.coefficients),
-            -_half_widths(k),
-            _half_widths(k),
-            constraints=lambda z: [trial(_coefficients(z)).violation],
+            lambda z: trial(coefficients(z)).machining_time,
+            _coordinates(best.coefficients)[free],
+            -_half_widths(k)[free],
+            _half_widths(k)[free],
+            constraints=lambda z: [trial(coefficients(z)).violation],
             options=options,
         )
-        candidate = trial(_coefficients(found.x))
+        candidate = trial(coefficients(found.x))
         if (candidate.violation, candidate.machining_time) < (best.violation, best.machining_time):
             best = candidate
         stop = (

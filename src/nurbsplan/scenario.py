@@ -8,6 +8,7 @@ study with the documented placement. The planners in :mod:`nurbsplan.pipeline` t
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -278,7 +279,7 @@ def anchored(scenario: Scenario) -> Scenario:
         scenario.curve, scenario.robot, scenario.placement, np.array([0.0]), arc=scenario.arc,
         options=options,
     )
-    q0 = start.q[0]
+    q0 = _whole_turns(scenario, start.configuration, options, start.q[0])
     if choice.turn is not None and start.configuration == choice.configuration:
         q0 = shift_into_range(q0, scenario.limits, choice.turn)
         if np.any(np.isnan(q0)):
@@ -292,6 +293,27 @@ def anchored(scenario: Scenario) -> Scenario:
             )
     ik = IkOptions(configuration=start.configuration, seed=tuple(q0))
     return replace(scenario, ik=ik)
+
+
+def _whole_turns(scenario: Scenario, configuration: Any, options: IkOptions | None,
+                 q0: np.ndarray) -> np.ndarray:
+    """The start angles with the whole turns the path's branch takes there: where a joint's
+    range exceeds 360 deg (A1, A4, A6) the branch is the multiple of 360 deg that keeps the
+    whole path in range, which the start alone cannot tell (a start at A1 = -180 deg whose
+    path turns on towards -187 deg is planned at +180 deg). A path the branch cannot follow
+    keeps the start's own angles: its planning reports why."""
+    from nurbsplan.errors import NurbsplanError
+    from nurbsplan.robot.branch_grid import branch_reference
+
+    seed = None if options is None else options.seed
+    try:
+        reference = branch_reference(scenario.curve, scenario.robot, scenario.placement,
+                                     scenario.arc, IkOptions(configuration=configuration,
+                                                             seed=seed))
+    except NurbsplanError:
+        return q0
+    first: np.ndarray = reference.q[0]
+    return first
 
 
 def paper_scenario() -> Scenario:

@@ -56,10 +56,13 @@ class Contour:
     stops: tuple[int, ...]
     feed_changes: tuple[int, ...] = ()
 
-    def pieces(self, at_feed_changes: bool = False) -> tuple[Path, ...]:
-        """The path cut at its stops (and, with ``at_feed_changes``, where F changes): each
-        piece is planned from rest to rest."""
-        cuts = sorted(set(self.stops) | (set(self.feed_changes) if at_feed_changes else set()))
+    def pieces(self, at_feed_changes: bool = False, at_g1: bool = False) -> tuple[Path, ...]:
+        """The path cut at its stops (and, with ``at_feed_changes``, where F changes; with
+        ``at_g1``, at its G1 joints, where the curvature jumps: a tool axis set relative to
+        the path turns at a rate that jumps there): each piece is planned from rest to rest."""
+        g1 = {j.index for j in self.path.joints if j.kind == "G1"} if at_g1 else set()
+        cuts = sorted(set(self.stops) | (set(self.feed_changes) if at_feed_changes else set())
+                      | g1)
         return self.path.split(cuts) if cuts else (self.path,)
 
 
