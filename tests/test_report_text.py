@@ -14,6 +14,7 @@ from nurbsplan.report_text import (
     binding_sentences,
     conclusion,
     contour_words,
+    free_roll_words,
     limit_words,
     program_conclusion,
     setup_paragraph,
@@ -210,3 +211,37 @@ def test_a_program_conclusion() -> None:
         "15.224 s of it cutting and 1.221 s rapids. Every joint limit holds at all 16445 "
         "samples (worst ratio 1.0000)."
     )
+
+
+def _roll_section(planner: str, kept: str, constant: dict[str, float],
+                  rolled: dict[str, float], coefficients_deg: list[float]) -> dict[str, Any]:
+    return {"kept": kept, "coefficients_deg": coefficients_deg,
+            "machining_time_s": {"constant": constant, "free_roll": rolled},
+            "search": {"planner": planner}}
+
+
+def test_free_roll_says_which_orientation_each_planner_used() -> None:
+    """Mode "both": each planner's own choice, one turned by its roll, the other kept in the
+    constant orientation; a single-planner mode's flat section says it for that planner."""
+    data = copy.deepcopy(USER_JOB)
+    data["orientation"] = {"mode": "free_roll", "free_roll": {"by_planner": {
+        "constant": _roll_section("constant", "free_roll", {}, {"joint_aware": 6.6183},
+                                  [-90.0, -80.0, -70.0, -60.0, -50.0, -40.0, -30.0, -20.0]),
+        "variable": _roll_section("variable", "constant", {"variable": 3.5719},
+                                  {"variable": 3.6001}, [0.0] * 8),
+    }}}
+    words = free_roll_words(data)
+    assert ("the constant-feedrate planner turns the tool by a roll of -90 to -20 deg (spline "
+            "coefficients), the roll its search found (6.6183 s; no feasible plan with the "
+            "constant orientation)") in words
+    assert ("the variable-feedrate planner keeps the constant orientation (3.5719 s with the "
+            "constant orientation; 3.6001 s with the roll found)") in words
+    assert words.startswith("Free roll (each planner's roll searched by its own time)")
+    assert words in setup_paragraph(data)
+    data["orientation"]["free_roll"] = data["orientation"]["free_roll"]["by_planner"]["constant"]
+    words = free_roll_words(data)
+    assert words.startswith("Free roll (the roll searched by the planner's own time): the "
+                            "constant-feedrate planner turns")
+    assert "variable" not in words
+    del data["orientation"]
+    assert free_roll_words(data) == ""

@@ -12,9 +12,12 @@ joint derivatives exactly, :mod:`nurbsplan.robot.roll`). :func:`choose_roll` run
    time (the constant planner's ``T(F*)``, with the joint-aware optimum if the job uses it,
    or the variable planner's), from the estimate's best
    and from the constant orientation, bounded by a budget of planner evaluations;
-3. the job's planners on the constant orientation and on the roll found, each verified at
+3. the planner's plans of the constant orientation and of the roll found, each verified at
    every sample: the faster verified plan is kept, so free roll is never slower than the
    constant orientation.
+
+A job in mode ``"both"`` makes one choice per planner, each searched by its own planner's
+time (:func:`nurbsplan.runner.compute`), sharing one estimate.
 """
 
 from __future__ import annotations
@@ -64,7 +67,8 @@ class RollChoice(Generic[T]):
     min_abs_a5 : float or None
         Smallest |A5| (rad) over the kept plans' samples (None when none is feasible).
     planning_time : float
-        Wall time (s): both searches and every plan made here.
+        Wall time (s) of :func:`choose_roll`: the search (and the estimate, unless the caller
+        passed it) and every plan made here.
     """
 
     scenario: Scenario
@@ -113,6 +117,7 @@ def choose_roll(
     objective: RollObjective | None = None,
     budget: int = ROLL_EVALUATIONS,
     samples: Callable[[T], list[FloatArray]] | None = None,
+    estimate: RollResult | None = None,
 ) -> RollChoice[T]:
     """Search the roll by the objective planner's time, plan the constant orientation and the
     roll found with ``plan`` (verified plans), and keep the faster: the smallest machining time
@@ -134,10 +139,14 @@ def choose_roll(
     samples : callable, optional
         ``samples(outcome) -> [q (n, 6), ...]``: the joint samples of its plans, for the
         smallest |A5| reported.
+    estimate : RollResult, optional
+        :func:`~nurbsplan.roll_estimate.optimise_roll` of ``scenario``, when the caller has it
+        (it does not depend on the planner: mode ``"both"`` makes one for both searches);
+        made here otherwise.
     """
     clock = time.perf_counter()
     objective = objective or RollObjective()
-    estimate = optimise_roll(scenario)
+    estimate = estimate or optimise_roll(scenario)
     search = search_roll(scenario, objective, estimate.roll.coefficients, budget)
     constant = with_roll(scenario, None)
     outcome_constant = plan(constant)

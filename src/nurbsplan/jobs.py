@@ -143,8 +143,9 @@ class PlannerSpec:
     acceleration_bounds: tuple[float, float] | None = None
     jerk_bounds: tuple[float, float] | None = None
     rapids: str = "joint"
-    #: Largest number of planner evaluations of the free-roll search
-    #: (``placement.orientation = "free_roll"``; :mod:`nurbsplan.roll_search`).
+    #: Largest number of planner evaluations of one free-roll search
+    #: (``placement.orientation = "free_roll"``; :mod:`nurbsplan.roll_search`); mode
+    #: ``"both"`` runs one search per planner, each with this budget.
     roll_evaluations: int = 16
 
 

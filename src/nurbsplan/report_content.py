@@ -15,6 +15,7 @@ from nurbsplan.report_text import (
     binding_sentences,
     conclusion,
     contour_words,
+    free_roll_sections,
     limit_words,
     setup_paragraph,
 )
@@ -114,7 +115,7 @@ def _view_section(result: Any) -> tuple[str, str] | None:
     name = next((n for n in ("variable", "constant", "joint_aware") if n in plans), None)
     if name is None:
         return None
-    plan, sc = plans[name], result.scenario
+    plan, sc = plans[name], result.scenario_of(name)  # the plan's own orientation
     return (f"3D view, {name} plan", view_fragment(
         sc.robot, sc.placement, plan.joints.t, plan.joints.q, plan.cartesian.position,
         plan.cartesian.sd,
@@ -124,16 +125,20 @@ def _view_section(result: Any) -> tuple[str, str] | None:
         "z blue). Drag to turn, scroll to zoom; report.html#t=2.5 opens the view at 2.5 s."))
 
 
-def _free_roll_note(section: dict[str, Any] | None) -> str:
-    """One sentence on the free-roll choice (``summary.json``'s ``orientation.free_roll``)."""
-    if section is None:
-        return ""
-    times = {k: min(v.values()) for k, v in section["machining_time_s"].items() if v}
-    shown = ", ".join(f"{k.replace('_', ' ')} {v:.4f} s" for k, v in times.items()) or "none"
-    search = section["search"]
-    return (f" (kept: {section['kept'].replace('_', ' ')}; fastest verified plans: {shown}; "
-            f"searched by the {search['planner']} planner's time in "
-            f"{search['planner_evaluations']} plans, {search['search_time_s']:g} s)")
+def _free_roll_note(data: dict[str, Any]) -> str:
+    """The free-roll choice of each planner (``summary.json``'s ``orientation.free_roll``),
+    each in parentheses, for the set-up table."""
+    notes = []
+    sections = free_roll_sections(data)
+    for planner, section in sections.items():
+        times = {k: min(v.values()) for k, v in section["machining_time_s"].items() if v}
+        shown = ", ".join(f"{k.replace('_', ' ')} {v:.4f} s" for k, v in times.items()) or "none"
+        search = section["search"]
+        notes.append(("" if len(sections) == 1 else f"{planner} planner: ")
+                     + f"kept: {section['kept'].replace('_', ' ')}; fastest verified plans: "
+                     f"{shown}; searched by the {search['planner']} planner's time in "
+                     f"{search['planner_evaluations']} plans, {search['search_time_s']:g} s")
+    return "".join(f" ({note})" for note in notes)
 
 
 def configuration_table_html(section: dict[str, Any], fastest: float | None = None) -> str:
@@ -203,7 +208,7 @@ def report_html(result: Any, data: dict[str, Any], figures: dict[str, tuple[byte
                 if "rotation_about_tool_axis" in data.get("orientation", {}) else "") + (
                 f"; {data['orientation']['tool_axis']['message']}"
                 if "tool_axis" in data.get("orientation", {}) else "")
-             + _free_roll_note(data.get("orientation", {}).get("free_roll"))],
+             + _free_roll_note(data)],
             ["F_max, A_m, J_m", f"{sc.feedrate_max * 1e3:g} mm/s, {sc.acceleration * 1e3:g} "
                                 f"mm/s^2, {sc.jerk * 1e3:g} mm/s^3"],
             ["joint position ranges (deg)", ", ".join(

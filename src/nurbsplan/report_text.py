@@ -89,6 +89,49 @@ def _placement_words(data: dict[str, Any]) -> str:
             + f", and the tool {orientation}.")
 
 
+def free_roll_sections(data: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """``orientation.free_roll`` by planner (``"constant"``, ``"variable"``): mode ``"both"``
+    has ``by_planner``, the single-planner modes one section (whose search names its
+    planner); empty without free roll."""
+    section = (data.get("orientation") or {}).get("free_roll")
+    if not section:
+        return {}
+    if "by_planner" in section:
+        return dict(section["by_planner"])
+    return {section["search"]["planner"]: section}
+
+
+def _fastest(times: dict[str, float]) -> float | None:
+    return min(times.values()) if times else None
+
+
+def free_roll_words(data: dict[str, Any]) -> str:
+    """Which orientation each plan was made in (free roll: each planner's own choice), in
+    one sentence; "" without free roll."""
+    parts = []
+    for planner, section in free_roll_sections(data).items():
+        times = section["machining_time_s"]
+        constant = _fastest(times.get("constant") or {})
+        rolled = _fastest(times.get("free_roll") or {})
+        with_constant = (f"{constant:.4f} s with the constant orientation" if constant is not None
+                         else "no feasible plan with the constant orientation")
+        who = f"the {planner}-feedrate planner"
+        if section["kept"] == "free_roll" and rolled is not None:
+            c = section["coefficients_deg"]
+            roll = (f"a uniform roll of {c[0]:.4g} deg" if max(c) == min(c)
+                    else f"a roll of {min(c):.4g} to {max(c):.4g} deg (spline coefficients)")
+            parts.append(f"{who} turns the tool by {roll}, the roll its search found "
+                         f"({rolled:.4f} s; {with_constant})")
+        else:
+            found = "" if rolled is None else f"; {rolled:.4f} s with the roll found"
+            parts.append(f"{who} keeps the constant orientation ({with_constant}{found})")
+    if not parts:
+        return ""
+    how = ("each planner's roll searched by its own time" if len(parts) > 1
+           else "the roll searched by the planner's own time")
+    return f"Free roll ({how}): " + "; ".join(parts) + "."
+
+
 def _configuration_words(data: dict[str, Any]) -> str:
     config = data.get("configuration")
     if not config:
@@ -116,6 +159,7 @@ def setup_paragraph(data: dict[str, Any]) -> str:
         f"{path['length_mm']:.3f} mm long, with the {robot}"
         + (f" (URDF {urdf})" if urdf else "") + ".",
         _placement_words(data),
+        free_roll_words(data),
         _configuration_words(data),
         f"Along the path the feedrate is at most {lim['feedrate_max_mm_s']:g} mm/s, the "
         f"tangential acceleration {lim['acceleration_mm_s2']:g} mm/s^2 and jerk "

@@ -136,6 +136,15 @@ def _orientation_summary(sc: Scenario) -> dict[str, Any]:
     return entry
 
 
+def _free_roll_summary(rolls: dict[str, Any]) -> dict[str, Any]:
+    """``orientation.free_roll``: the one planner's choice (:meth:`RollChoice.summary
+    <nurbsplan.free_roll.RollChoice.summary>`) in modes ``"constant"`` and ``"variable"``; in
+    mode ``"both"`` each planner's under ``by_planner`` (each searched by its own time)."""
+    if len(rolls) == 1:
+        return next(iter(rolls.values())).summary()
+    return {"by_planner": {name: choice.summary() for name, choice in rolls.items()}}
+
+
 def summary(result: RunResult) -> dict[str, Any]:
     """The versioned ``summary.json`` content (schema 1; README, "Outputs")."""
     sc = result.scenario
@@ -163,8 +172,8 @@ def summary(result: RunResult) -> dict[str, Any]:
     if result.configurations is not None:
         out["configuration"] = result.configurations.summary()
     out["orientation"] = _orientation_summary(sc)
-    if result.roll is not None:
-        out["orientation"]["free_roll"] = result.roll.summary()
+    if result.rolls:
+        out["orientation"]["free_roll"] = _free_roll_summary(result.rolls)
     c = result.constant
     for name in ("constant", "variable"):
         if name in result.failures:

@@ -67,11 +67,24 @@ class RunResult:
     feedforward_comparison: dict[str, SimulationOutcome] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     configurations: ConfigurationResult[Any] | None = None
-    roll: Any = None
+    #: Each plan's own scenario by plan name (``"constant"``, ``"joint_aware"``,
+    #: ``"variable"``), filled in free-roll mode (else every plan is made in ``scenario``):
+    #: in mode ``"both"`` each planner has its own roll, so the constant and variable plans
+    #: may be made in different orientations. ``scenario`` is the variable plan's (the
+    #: constant plan's in mode ``"constant"``); read a plan's poses through
+    #: :meth:`scenario_of`.
+    plan_scenarios: dict[str, Scenario] = field(default_factory=dict)
+    #: The free-roll choice (:class:`~nurbsplan.free_roll.RollChoice`) of each planner by
+    #: name (``"constant"``, ``"variable"``; both in mode ``"both"``); empty without free roll.
+    rolls: dict[str, Any] = field(default_factory=dict)
     #: what failed with an error (``"constant"``, ``"variable"``, ``"simulation_<plan>"``)
     failures: dict[str, BaseException] = field(default_factory=dict)
     #: The paper's scenario (``nurbsplan paper``): the report compares with the paper's numbers.
     paper: bool = False
+
+    def scenario_of(self, name: str) -> Scenario:
+        """The scenario the plan ``name`` was made in (its orientation, its joint path)."""
+        return self.plan_scenarios.get(name, self.scenario)
 
     def plans(self) -> dict[str, VerifiedPlan]:
         """The verified plans by name, in a stable order."""
@@ -106,14 +119,18 @@ def _timed(
     return wrap
 
 
+_Outcomes = tuple[ConstantOutcome | None, VariableOutcome | None]
+#: The plans each planner makes.
+_PLAN_NAMES = {"constant": ("constant", "joint_aware"), "variable": ("variable",)}
 
 
 def _plan(job: JobSpec, scenario: Scenario, result: RunResult, progress: Progress,
-          keep_going: bool = True) -> tuple[ConstantOutcome | None, VariableOutcome | None]:
-    """The job's planners on one scenario (one IK configuration); with ``keep_going`` a
-    planner that raises is recorded in ``result.failures`` and the other still runs."""
+          keep_going: bool = True, mode: str | None = None) -> _Outcomes:
+    """The job's planners (or ``mode``'s: ``"constant"``, ``"variable"``, ``"both"``) on one
+    scenario (one IK configuration); with ``keep_going`` a planner that raises is recorded in
+    ``result.failures`` and the other still runs."""
     constant = variable = None
-    mode = job.planner.mode
+    mode = mode or job.planner.mode
     if mode in ("constant", "both"):
         constant = attempt(result, "constant", keep_going, lambda: _timed(
             result, "constant", progress, "constant-feedrate pattern search")(
@@ -131,50 +148,79 @@ def _plan(job: JobSpec, scenario: Scenario, result: RunResult, progress: Progres
     return constant, variable
 
 
-_Planned = tuple[Scenario, tuple[ConstantOutcome | None, VariableOutcome | None], Any]
+@dataclass(frozen=True, eq=False)
+class _Oriented:
+    """The plans of one IK configuration, each with the scenario (orientation) it was made in.
+
+    ``plan_scenarios`` maps each plan name of the job's planners to its own scenario and
+    ``rolls`` each planner's free-roll choice (both empty unless free roll: every plan is then
+    made in ``scenario``); ``scenario`` is the variable plan's (the constant plan's in mode
+    ``"constant"``)."""
+
+    scenario: Scenario
+    outcomes: _Outcomes
+    plan_scenarios: dict[str, Scenario]
+    rolls: dict[str, Any]
 
 
 def _plan_oriented(job: JobSpec, scenario: Scenario, result: RunResult, progress: Progress,
-                   keep_going: bool = True) -> _Planned:
-    """:func:`_plan`; in free-roll mode the roll is searched by the time of the job's planner
-    (the variable one unless the mode is ``"constant"``), and the faster of the constant
-    orientation and the roll found is kept (:func:`nurbsplan.free_roll.choose_roll`)."""
+                   keep_going: bool = True) -> _Oriented:
+    """:func:`_plan`; in free-roll mode each planner of the job gets its own roll, searched by
+    its own time (:func:`nurbsplan.free_roll.choose_roll`), and keeps the faster verified plan
+    of the constant orientation and its roll; each planner plans each orientation once (the
+    constant one too: a choice plans its own planner only), and the roll estimate, which does
+    not depend on the planner, is made once for both."""
     if scenario.placement.orientation != "free_roll":
-        return scenario, _plan(job, scenario, result, progress, keep_going), None
-    from nurbsplan.free_roll import choose_roll
+        outcomes = _plan(job, scenario, result, progress, keep_going)
+        return _Oriented(scenario, outcomes, {}, {})
+    from nurbsplan.free_roll import RollChoice, choose_roll
+    from nurbsplan.roll_estimate import optimise_roll
     from nurbsplan.roll_search import RollObjective
 
-    objective = RollObjective(
-        planner="constant" if job.planner.mode == "constant" else "variable",
-        feedrate_bounds=job.planner.feedrate_bounds,
-        joint_aware=job.planner.optimise_path_limits,
-        acceleration_bounds=job.planner.acceleration_bounds,
-        jerk_bounds=job.planner.jerk_bounds,
-    )
-    progress(f"free roll: searching the tool's roll about its axis by the {objective.planner} "
-             f"planner's time (at most {job.planner.roll_evaluations} plans) ...")
-    choice = choose_roll(scenario, lambda sc: _plan(job, sc, result, progress, keep_going),
-                         _plan_times, objective, job.planner.roll_evaluations,
-                         samples=_plan_samples)
-    # the searches alone (the plans are timed as such); summed over the configurations of
-    # robot.configuration = "auto"
-    searched = choice.estimate.planning_time + choice.search.planning_time
+    mode = job.planner.mode
+    planners = ("constant", "variable") if mode == "both" else (mode,)
+    estimate = optimise_roll(scenario)
+    rolls: dict[str, RollChoice[_Outcomes]] = {}
+    for planner in planners:
+        objective = RollObjective(
+            planner="constant" if planner == "constant" else "variable",
+            feedrate_bounds=job.planner.feedrate_bounds,
+            joint_aware=job.planner.optimise_path_limits,
+            acceleration_bounds=job.planner.acceleration_bounds,
+            jerk_bounds=job.planner.jerk_bounds,
+        )
+        progress(f"free roll: searching the tool's roll about its axis by the {planner} "
+                 f"planner's time (at most {job.planner.roll_evaluations} plans) ...")
+        # each candidate planned by this planner alone: every orientation once per planner
+        choice = choose_roll(scenario, partial(_plan, job, result=result, progress=progress,
+                                               keep_going=keep_going, mode=planner),
+                             _plan_times, objective,
+                             job.planner.roll_evaluations, samples=_plan_samples,
+                             estimate=estimate)
+        progress(f"free roll: kept {choice.kept} for the {planner} plan (search "
+                 f"{choice.search.planning_time:.2f} s, {choice.search.evaluations} plans)")
+        rolls[planner] = choice
+    # the estimate and the searches alone (the plans are timed as such); summed over the
+    # configurations of robot.configuration = "auto"
+    searched = estimate.planning_time + sum(c.search.planning_time for c in rolls.values())
     result.timings["free_roll_search"] = result.timings.get("free_roll_search", 0.0) + searched
-    progress(f"free roll: kept {choice.kept} (search {searched:.2f} s, "
-             f"{choice.search.evaluations} plans)")
-    return choice.scenario, choice.outcome, choice
+    constant, variable = rolls.get("constant"), rolls.get("variable")
+    outcomes = (None if constant is None else constant.outcome[0],
+                None if variable is None else variable.outcome[1])
+    plan_scenarios = {name: choice.scenario for planner, choice in rolls.items()
+                      for name in _PLAN_NAMES[planner]}
+    main = rolls["variable" if "variable" in rolls else "constant"]
+    return _Oriented(main.scenario, outcomes, plan_scenarios, rolls)
 
 
-def _plan_samples(outcomes: tuple[ConstantOutcome | None, VariableOutcome | None]
-                  ) -> list[np.ndarray]:
+def _plan_samples(outcomes: _Outcomes) -> list[np.ndarray]:
     constant, variable = outcomes
     plans = [] if constant is None else [constant.plan, constant.joint_aware_plan]
     plans += [] if variable is None else [variable.plan]
     return [p.joints.q for p in plans if p is not None]
 
 
-def _plan_times(outcomes: tuple[ConstantOutcome | None, VariableOutcome | None]
-                ) -> dict[str, float]:
+def _plan_times(outcomes: _Outcomes) -> dict[str, float]:
     constant, variable = outcomes
     times = {}
     if constant is not None and constant.plan is not None:
@@ -186,7 +232,7 @@ def _plan_times(outcomes: tuple[ConstantOutcome | None, VariableOutcome | None]
     return times
 
 
-def _plan_reasons(outcomes: tuple[ConstantOutcome | None, VariableOutcome | None]) -> str:
+def _plan_reasons(outcomes: _Outcomes) -> str:
     constant, variable = outcomes
     parts = [] if constant is None else [f"constant: {constant.result.message}"]
     return "; ".join(parts + ([] if variable is None else [f"variable: {variable.result.message}"]))
@@ -213,18 +259,20 @@ def compute(job: JobSpec, progress: Progress = _quiet, compare_feedforward: bool
     result = RunResult(job, scenario, paper=paper)
     compare_feedforward = compare_feedforward or paper
 
-    def plan_in(sc: Scenario) -> _Planned:
+    def plan_in(sc: Scenario) -> _Oriented:
         return _plan_oriented(job, sc, result, progress, keep_going)
 
     if scenario.configuration_choice.mode == "auto":
         chosen = _timed(result, "configurations", progress, "every IK configuration")(
-            choose_configuration, scenario, plan_in, lambda p: _plan_times(p[1]), progress,
-            lambda p: _plan_reasons(p[1]),
+            choose_configuration, scenario, plan_in, lambda p: _plan_times(p.outcomes), progress,
+            lambda p: _plan_reasons(p.outcomes),
         )
     else:
         chosen = configuration_table(scenario, plan_in(scenario))
-    scenario, (result.constant, result.variable), result.roll = chosen.outcome
-    result.scenario = scenario
+    oriented: _Oriented = chosen.outcome
+    scenario = result.scenario = oriented.scenario
+    result.constant, result.variable = oriented.outcomes
+    result.plan_scenarios, result.rolls = oriented.plan_scenarios, oriented.rolls
     result.configurations = replace(chosen, scenario=scenario)
     if job.simulation.enabled:
         _simulate_all(result, progress, keep_going, compare_feedforward)
@@ -237,7 +285,7 @@ def compute(job: JobSpec, progress: Progress = _quiet, compare_feedforward: bool
 def _lower_bound_of(result: RunResult, progress: Progress) -> None:
     result.lower_bound, result.lower_bound_error = _timed(
         result, "lower_bound", progress, "jerk-free lower bound (toppra)"
-    )(_lower_bound, result.scenario)
+    )(_lower_bound, result.scenario_of("variable"))
 
 
 def _simulate_all(result: RunResult, progress: Progress, keep_going: bool,
@@ -250,21 +298,23 @@ def _simulate_all(result: RunResult, progress: Progress, keep_going: bool,
     from nurbsplan.dynamics import PidGains
     from nurbsplan.forked import Forked
 
-    sim, scenario = result.job.simulation, result.scenario
+    sim = result.job.simulation
     gains = PidGains(kp=sim.kp, kv=sim.kv, ki=sim.ki)
     plans = result.plans()
-    # (timing key, label, plan, feedforward) in the order the summary lists them
-    tasks = [(f"simulation_{name}", f"closed-loop simulation ({name})", plan, sim.feedforward)
-             for name, plan in plans.items() if name != "joint_aware"]
+    # (timing key, label, plan name, feedforward) in the order the summary lists them
+    tasks = [(f"simulation_{name}", f"closed-loop simulation ({name})", name, sim.feedforward)
+             for name in plans if name != "joint_aware"]
     if compare_feedforward and "constant" in plans:
         tasks += [(f"simulation_constant_{ff}",
-                   f"closed-loop simulation (constant, {ff} feedforward)", plans["constant"], ff)
+                   f"closed-loop simulation (constant, {ff} feedforward)", "constant", ff)
                   for ff in FEEDFORWARDS if ff != sim.feedforward]
 
-    def simulate(plan: VerifiedPlan, feedforward: str,
+    def simulate(plan: str, feedforward: str,
                  progress: Fraction | None = None) -> SimulationOutcome:
-        return simulate_plan(scenario, plan, gains, sim.initial_offset, sim.substeps,
-                             sim.mass_scale, sim.payload_mass, feedforward, progress=progress)
+        # each plan tracked in its own scenario (its orientation: free roll per planner)
+        return simulate_plan(result.scenario_of(plan), plans[plan], gains, sim.initial_offset,
+                             sim.substeps, sim.mass_scale, sim.payload_mass, feedforward,
+                             progress=progress)
 
     def theirs() -> dict[str, tuple[SimulationOutcome, float] | None]:
         out: dict[str, tuple[SimulationOutcome, float] | None] = {}
