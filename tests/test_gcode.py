@@ -679,7 +679,7 @@ ERRORS = [
     ("X1", 1, "X1", "no motion mode is in effect"),
     ("G21 G0 X1\nG80\nX2", 3, "X2", "no motion mode is in effect"),
     ("G21\nG80 X1", 2, "X1", "G80 takes no axis words"),
-    ("G21 F1\nG1 X1 I1", 2, "I1", "nothing on this line reads it"),
+    ("G21 F1\nG1 X1 I1", 2, "I1", "a tool vector on G1 without J and K"),
     ("G21 F1\nG1 X1 R1", 2, "R1", "nothing on this line reads it"),
     ("G21 F1\nG1 X1 L3", 2, "L3", "nothing on this line reads it"),
     ("G21\nH1", 2, "H1", "nothing on this line reads it"),

@@ -3,7 +3,8 @@ joint derivatives.
 
 Oracles: forward kinematics of the planned joints by Pinocchio (the URDF, not the OPW model
 the planner solves) against the tool axis computed here from the curve's parameter derivative
-(lead/tilt) or from the two curves' points (axis curve); five-point central differences of the
+(lead/tilt) or from the two curves' points (axis curve), or the law's own axis (axis points,
+whose law tests/test_axis_points.py checks); five-point central differences of the
 closed-form IK along s against q', q'', q''' (the tilt's rates enter them exactly); the
 closed-form frame of a circle (lead/tilt jets); the natural quintic spline's defining
 conditions (interpolation, C4 joins, zero third and fourth derivatives at the ends, exact for
@@ -23,6 +24,7 @@ from nurbsplan.errors import InvalidInputError
 from nurbsplan.geometry.nurbs import NurbsCurve
 from nurbsplan.pipeline import plan_constant, plan_variable_feedrate, verify_law
 from nurbsplan.profile import plan_scurve
+from nurbsplan.robot.axis_points import AxisPoints
 from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.joint_path import joint_path
 from nurbsplan.robot.model import pinocchio_model
@@ -52,10 +54,21 @@ TABLE = LeadTilt(
     np.radians([0.0, 8.0, -5.0, 10.0, 0.0]),
     np.radians([3.0, -6.0, 0.0, 4.0, 3.0]),
 )
+def _axis_points() -> AxisPoints:
+    """Seven axes along the star, up to 12 deg from +Z and turning about it (as a program's
+    tool vectors at its block ends)."""
+    tilt = np.radians([0.0, 8.0, 12.0, 5.0, 10.0, 3.0, 0.0])
+    turn = np.linspace(0.0, 3.0, 7)
+    axes = np.column_stack([np.sin(tilt) * np.cos(turn), np.sin(tilt) * np.sin(turn),
+                            np.cos(tilt)])
+    return AxisPoints(np.linspace(0.0, L, 7), axes)
+
+
 LAWS = {
     "constant angles": LeadTilt.constant(np.radians(10.0), np.radians(-5.0)),
     "table": TABLE,
     "axis curve": _axis_curve(0),
+    "axis points": _axis_points(),
 }
 
 
@@ -112,6 +125,8 @@ def test_the_tool_axis_of_every_sample_is_the_specified_one(name: str, interpola
     s, u = plan.joints.s, plan.joints.u
     if isinstance(law, LeadTilt):
         expected = _expected_lead_tilt_axis(law, s, u)
+    elif isinstance(law, AxisPoints):
+        expected = -law.direction(s)[0]
     else:
         d = law.axis.evaluate(u) - SC.curve.evaluate(u)
         expected = -d / np.linalg.norm(d, axis=1)[:, None]

@@ -97,9 +97,15 @@ def _feedforward_comparison(result: RunResult) -> dict[str, Any]:
 
 
 def _tool_axis_summary(axis: Any) -> dict[str, Any]:
-    """``summary.json``'s ``orientation.tool_axis``: lead/tilt angles or the axis curve."""
+    """``summary.json``'s ``orientation.tool_axis``: lead/tilt angles, the axis curve or the
+    axis points."""
+    from nurbsplan.robot.axis_points import AxisPoints
     from nurbsplan.robot.tilt import LeadTilt
 
+    if isinstance(axis, AxisPoints):
+        return {"kind": "axis_points", "points": int(axis.s.size),
+                "to_s_mm": _num(axis.s[-1] * 1e3, 9),
+                "reference": [_num(x, 12) for x in axis.reference], "message": axis.describe()}
     if isinstance(axis, LeadTilt):
         out: dict[str, Any] = {"kind": "lead_tilt"}
         if axis.s.size == 1:

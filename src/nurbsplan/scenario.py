@@ -21,6 +21,7 @@ from nurbsplan.geometry.path import Path
 from nurbsplan.io import load_curve
 from nurbsplan.io.files import read_text_file
 from nurbsplan.jobs import JobSpec, PlannerSpec, paper_job
+from nurbsplan.robot.axis_points import AxisPoints
 from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.configurations import ConfigurationChoice, shift_into_range
 from nurbsplan.robot.joint_path import joint_path
@@ -113,10 +114,12 @@ class Scenario:
 
         p = as_path(path)
         axis = self.placement.tool_axis
-        if isinstance(axis, AxisCurve) or (isinstance(axis, LeadTilt) and axis.s.size > 1):
+        if isinstance(axis, AxisCurve | AxisPoints) or (isinstance(axis, LeadTilt)
+                                                         and axis.s.size > 1):
             raise InvalidInputError(
-                "the placement's tool axis (an axis curve or a lead/tilt table along s) belongs "
-                "to its path; expected no tool axis or constant lead/tilt angles on another path"
+                "the placement's tool axis (an axis curve, axis points or a lead/tilt table "
+                "along s) belongs to its path; expected no tool axis or constant lead/tilt "
+                "angles on another path"
             )
         configuration = None if self.ik is None else self.ik.configuration
         return anchored(replace(self, curve=p.curve, arc=p.arc,

@@ -1,8 +1,9 @@
 """``nurbsplan inspect part.ngc`` (or ``part.dxf --contours``): describe a machining program.
 
 Lists the program's moves by kind, its contours (first block, segments, length, programmed
-feedrates, joints by kind) and rapids, the cutting length and the words read but ignored;
-``--json`` prints the same as one JSON object.
+feedrates, joints by kind) and rapids, the cutting length, the words read but ignored and,
+when the program gives tool vectors (G-code I J K on G0/G1), the tool axis of every move that
+has one; ``--json`` prints the same as one JSON object.
 """
 
 from __future__ import annotations
@@ -17,6 +18,9 @@ from nurbsplan.programs.load import load_program
 from nurbsplan.programs.moves import Arc, Line, Program, Spline
 
 MM_PER_M = 1000.0
+
+#: Moves whose tool axis the text lists (``--json`` lists them all).
+AXES_SHOWN = 20
 
 
 def describe_program(program: Program) -> dict[str, Any]:
@@ -50,6 +54,8 @@ def describe_program(program: Program) -> dict[str, Any]:
                                     if path.corners() else None),
         })
     rapids = [i for i in items if isinstance(i, Rapid)]
+    axes = [{"block": m.source, "motion": m.motion, "start": list(m.tool_axis[0]),
+             "end": list(m.tool_axis[1])} for m in program.moves if m.tool_axis is not None]
     return {
         "source": program.source,
         "moves": len(program.moves),
@@ -62,6 +68,8 @@ def describe_program(program: Program) -> dict[str, Any]:
                                      for r in rapids)) * MM_PER_M,
         "cutting_length_mm": sum(c["length_mm"] for c in contours),
         "ignored": list(program.ignored),
+        "tool_vectors": bool(axes),
+        "tool_axes": axes,
     }
 
 
@@ -85,6 +93,17 @@ def format_program(data: dict[str, Any]) -> str:
             f"  {c['contour']:7d}  {c['segments']:8d}  {c['length_mm']:12.3f}  {feeds:>16}  "
             f"{c['joints']['corner']:7d}  {c['joints']['G1']:4d}  {c['joints']['G2']:4d}  "
             f"{c['first_block']} .. {c['last_block']}")
+    if data["tool_vectors"]:
+        axes = data["tool_axes"]
+        lines.append(f"tool vectors     the program gives the tool axis (I J K on G0/G1): "
+                     f"{len(axes)} of {data['moves']} moves have one (tip towards spindle, "
+                     "workpiece frame)")
+        for entry in axes[:AXES_SHOWN]:
+            start, end = (", ".join(f"{x:.6f}" for x in entry[k]) for k in ("start", "end"))
+            shown = f"({end})" if entry["start"] == entry["end"] else f"({start}) -> ({end})"
+            lines.append(f"  {entry['block']:<20} {entry['motion']:<5}  {shown}")
+        if len(axes) > AXES_SHOWN:
+            lines.append(f"  ... and {len(axes) - AXES_SHOWN} more (--json lists all)")
     if data["ignored"]:
         shown = data["ignored"][:20]
         more = len(data["ignored"]) - len(shown)

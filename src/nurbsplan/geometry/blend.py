@@ -18,6 +18,13 @@ the tolerance: ``d`` starts at its largest value and shrinks by 0.999 times the 
 tolerance / deviation until it holds. The blend's midpoint, whose distance from the corner
 bounds the deviation from above (and equals it for a corner of two lines, by symmetry),
 steers the search; the projection measures the blend that is kept.
+
+Tool axes (:attr:`Segment.tool_axis <nurbsplan.geometry.path.Segment.tool_axis>`): a blend
+takes the corner's axis at both its ends (the end axis of the segment before the corner, or,
+if that one has none, the start axis of the one after); a trimmed segment keeps its start
+axis at its (cut) start and its end axis at its (cut) end. So the axis at every joint of the
+blended chain is the programmed axis of the corner it replaces, and a segment whose start and
+end axes differ turns over its shortened length.
 """
 
 from __future__ import annotations
@@ -175,13 +182,25 @@ def blend_corners(segments: list[Segment], tolerances: list[float | None],
     reports: list[BlendReport] = []
     for i, seg in enumerate(segments):
         curve = _trimmed(seg.curve, arcs[i], trims_start[i], trims_end[i])
-        out.append(Segment(curve, seg.kind, seg.source, seg.feedrate))
+        out.append(Segment(curve, seg.kind, seg.source, seg.feedrate, seg.tool_axis))
         if i in blends:
             curve_b, report = blends[i]
             feed = _lower(seg.feedrate, segments[i + 1].feedrate)
-            out.append(Segment(curve_b, "blend", seg.source, feed))
+            axis = corner_axis(seg, segments[i + 1])
+            out.append(Segment(curve_b, "blend", seg.source, feed,
+                               None if axis is None else (axis, axis)))
             reports.append(report)
     return out, reports
+
+
+def corner_axis(before: Segment, after: Segment) -> tuple[float, float, float] | None:
+    """The tool axis at the corner where ``before`` ends and ``after`` starts (module
+    docstring): ``before``'s end axis, else ``after``'s start axis, else None."""
+    if before.tool_axis is not None:
+        return before.tool_axis[1]
+    if after.tool_axis is not None:
+        return after.tool_axis[0]
+    return None
 
 
 def _lower(a: float | None, b: float | None) -> float | None:

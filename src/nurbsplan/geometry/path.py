@@ -55,6 +55,7 @@ CURVATURE_JUMP_RTOL = 1e-6
 JOINT_ATOL_M = 1e-9
 
 SegmentKind = Literal["line", "arc", "helix", "spline", "blend"]
+Vector = tuple[float, float, float]
 JointKind = Literal["corner", "G1", "G2"]
 
 
@@ -72,12 +73,19 @@ class Segment:
         Where it came from (``"part.ngc:12"``), for messages and the ``block`` column.
     feedrate : float or None
         Its feedrate cap (m/s); None: the job's F_max.
+    tool_axis : (Vector, Vector) or None
+        The tool axis at the segment's start and at its end: unit vectors from the tool tip
+        towards the spindle, in the path's (workpiece) frame, as a program gives them (G-code
+        I J K tool vectors); None where the program gives none up to this segment. Between
+        its ends the axis is the planner's interpolation
+        (:class:`~nurbsplan.robot.axis_points.AxisPoints`), not a property of the segment.
     """
 
     curve: NurbsCurve
     kind: SegmentKind = "spline"
     source: str = ""
     feedrate: float | None = None
+    tool_axis: tuple[Vector, Vector] | None = None
 
 
 @dataclass(frozen=True)
@@ -152,7 +160,8 @@ class Path:
         return tuple(j for j in self.joints if j.kind == "corner")
 
     def split(self, at: ArrayLike) -> tuple[Path, ...]:
-        """The path cut at the joints with these indices, as consecutive paths."""
+        """The path cut at the joints with these indices, as consecutive paths (the segments
+        themselves, with their feedrates and tool axes)."""
         cuts = sorted({int(i) for i in np.atleast_1d(np.asarray(at, dtype=int))})
         if any(not 0 < i < len(self.segments) for i in cuts):
             raise InvalidInputError(

@@ -6,7 +6,9 @@ contour: each move becomes a :class:`~nurbsplan.geometry.path.Segment` (lines an
 exact NURBS, helices within :data:`~nurbsplan.geometry.primitives.HELIX_TOLERANCE_M`), its
 corners are blended where the program allows it (G64, or the job's corner tolerance), and the
 chain becomes one :class:`~nurbsplan.geometry.path.Path`. Every rapid move is a
-:class:`Rapid` between two points.
+:class:`Rapid` between two points. A move's tool axis (G-code tool vectors) goes with it onto
+its segment or rapid; blends keep it (:mod:`nurbsplan.geometry.blend`), and so does cutting a
+contour into pieces (the segments are shared).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from nurbsplan.geometry.blend import BlendReport, blend_corners
 from nurbsplan.geometry.nurbs import NurbsCurve
 from nurbsplan.geometry.path import Path, Segment, classify_joint, make_path
 from nurbsplan.geometry.primitives import arc_curve, arc_frame, line_curve
-from nurbsplan.programs.moves import Arc, Line, Move, Program, Spline
+from nurbsplan.programs.moves import Arc, AxisEnds, Line, Move, Program, Spline
 
 FloatArray = NDArray[np.float64]
 
@@ -65,11 +67,14 @@ class Contour:
 
 @dataclass(frozen=True)
 class Rapid:
-    """A rapid move (G0) from ``start`` to ``end`` (m, workpiece frame)."""
+    """A rapid move (G0) from ``start`` to ``end`` (m, workpiece frame), with the tool axis at
+    its start and its end (unit vectors, workpiece frame; None where the program gives none:
+    :attr:`Move.tool_axis <nurbsplan.programs.moves.Move.tool_axis>`)."""
 
     start: tuple[float, float, float]
     end: tuple[float, float, float]
     source: str
+    tool_axis: AxisEnds | None = None
 
 
 Item = Contour | Rapid
@@ -130,7 +135,8 @@ def _contour(index: int, moves: list[Move], corner_tolerance: float | None,
     segments = []
     for move in moves:
         curve, kind = move_curve(move)
-        segments.append(Segment(curve, kind, move.source, move.feedrate))  # type: ignore[arg-type]
+        segments.append(Segment(curve, kind, move.source, move.feedrate,  # type: ignore[arg-type]
+                                move.tool_axis))
     length = sum(float(np.sum(np.linalg.norm(np.diff(s.curve.control_points, axis=0), axis=1)))
                  for s in segments)
     tolerances: list[float | None] = []
@@ -199,7 +205,7 @@ def program_path(program: Program, *, corner_tolerance: float | None = None,
             g = move.geometry
             if not isinstance(g, Line):
                 raise InvalidInputError(f"{move.source}: a rapid must be a straight move")
-            items.append(Rapid(g.start, g.end, move.source))
+            items.append(Rapid(g.start, g.end, move.source, move.tool_axis))
         else:
             run.append(move)
     flush()

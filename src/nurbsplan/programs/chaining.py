@@ -79,6 +79,13 @@ def end_point(geometry: Geometry) -> Point:
     return geometry.end
 
 
+def reversed_move(move: Move) -> Move:
+    """The move traversed the other way: its geometry (:func:`reversed_geometry`) and its
+    tool axis ends swapped."""
+    axis = None if move.tool_axis is None else (move.tool_axis[1], move.tool_axis[0])
+    return replace(move, geometry=reversed_geometry(move.geometry), tool_axis=axis)
+
+
 def reversed_geometry(geometry: Geometry) -> Geometry:
     """The same element traversed the other way.
 
@@ -256,8 +263,8 @@ def chain_moves(moves: Sequence[Move], tolerance: float) -> Chaining:
             used[index // 2] = True
             largest = max(largest, gap)
             move = moves[index // 2]
-            geometry = move.geometry if index % 2 == 0 else reversed_geometry(move.geometry)
-            chain.append(replace(move, geometry=with_start(geometry, head)))
+            move = move if index % 2 == 0 else reversed_move(move)
+            chain.append(replace(move, geometry=with_start(move.geometry, head)))
         while not closed:
             tail = start_point(chain[0].geometry)
             found = nearest(tail)
@@ -267,8 +274,8 @@ def chain_moves(moves: Sequence[Move], tolerance: float) -> Chaining:
             used[index // 2] = True
             largest = max(largest, gap)
             move = moves[index // 2]
-            geometry = move.geometry if index % 2 == 1 else reversed_geometry(move.geometry)
-            chain.insert(0, replace(move, geometry=with_end(geometry, tail)))
+            move = move if index % 2 == 1 else reversed_move(move)
+            chain.insert(0, replace(move, geometry=with_end(move.geometry, tail)))
             close_gap = _distance(start_point(chain[0].geometry), end_point(chain[-1].geometry))
             if close_gap <= tolerance:
                 closed = True

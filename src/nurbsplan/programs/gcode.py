@@ -10,10 +10,21 @@ axis word normal to the plane), P turns; G5 cubic and G5.1 quadratic splines (Be
 :class:`Spline` values); G5.2 ... G5.3 NURBS blocks (LinuxCNC's knot vector:
 :func:`~nurbsplan.programs.gcode_geometry.linuxcnc_knots`); G17/G18/G19; G20/G21; G90/G91;
 G90.1/G91.1 (default G91.1); G94 F in units per minute; G80; G61 and G61.1
-(``exact_stop``), G64 and G64 P (blending within ``blend_tolerance``); M2 and M30. The
+(``exact_stop``), G64 and G64 P (blending within ``blend_tolerance``); M2 and M30; tool
+vectors ``I J K`` on G0 and G1 (below). The
 lexical rules and the words refused are in :mod:`~nurbsplan.programs.gcode_words`, the codes
 read and ignored or refused in :mod:`~nurbsplan.programs.gcode_codes`, the geometry of each
 motion in :mod:`~nurbsplan.programs.gcode_motion`.
+
+Tool vectors (the form of Fanuc's tool centre point control type 2, G43.5, without the G
+code: ``G1 X.. Y.. Z.. I.. J.. K..``): on a G0 or G1, I J K give the tool axis at the move's
+end (:func:`~nurbsplan.programs.gcode_motion.tool_vector`: from the tool tip towards the
+spindle, program coordinates, normalised, not scaled by G20 nor added up by G91). The axis is
+modal: a move starts with the axis in effect before it and ends with the one after it (the
+program's first vector holds at both ends of its move); G2/G3 (whose I J K stay centre
+offsets), G5.x and G0/G1 without I J K keep it. ``Move.tool_axis`` is None until the first
+vector. Refused: only some of I J K, a zero vector, and a reorientation in place
+(:func:`~nurbsplan.programs.gcode_motion.modal_tool_axis`). LinuxCNC reads no I J K on G0/G1.
 
 Decisions where LinuxCNC depends on the machine or the operator:
 
@@ -52,11 +63,22 @@ from nurbsplan.programs.gcode_motion import (
     arc,
     cubic,
     length,
+    modal_tool_axis,
     quadratic,
     target,
 )
 from nurbsplan.programs.gcode_words import gcode_error, lex_line, line_error, number_text
-from nurbsplan.programs.moves import Arc, Geometry, Line, MotionKind, Move, Point, Program, Spline
+from nurbsplan.programs.moves import (
+    Arc,
+    AxisEnds,
+    Geometry,
+    Line,
+    MotionKind,
+    Move,
+    Point,
+    Program,
+    Spline,
+)
 
 #: Largest G-code file accepted (bytes): 64 MB is about two million moves.
 MAX_GCODE_BYTES = 64 << 20
@@ -65,11 +87,12 @@ MAX_GCODE_BYTES = 64 << 20
 START: Point = (0.0, 0.0, 0.0)
 
 #: The codes that read each argument letter. A word nothing on its line reads is an error,
-#: and so is one that two codes on the line would both read (``G64 P1 G2 ... P2``).
+#: and so is one that two codes on the line would both read (``G64 P1 G2 ... P2``). I J K are
+#: tool vectors on G0/G1, offsets on the others (all of motion group 1: never two on a line).
 USERS = {
-    "I": frozenset({"G2", "G3", "G5", "G5.1"}),
-    "J": frozenset({"G2", "G3", "G5", "G5.1"}),
-    "K": frozenset({"G2", "G3"}),
+    "I": frozenset({"G0", "G1", "G2", "G3", "G5", "G5.1"}),
+    "J": frozenset({"G0", "G1", "G2", "G3", "G5", "G5.1"}),
+    "K": frozenset({"G0", "G1", "G2", "G3"}),
     "R": frozenset({"G2", "G3"}),
     "P": frozenset({"G2", "G3", "G4", "G5", "G5.2", "G64"}),
     "Q": frozenset({"G5", "G64"}),
@@ -159,6 +182,7 @@ class _Interpreter:
         self.blend_tolerance: float | None = None
         self.g5_tangent: tuple[float, float] | None = None
         self.nurbs: NurbsBlock | None = None
+        self.tool_axis: Point | None = None
         self.moves: list[Move] = []
         self.ignored: dict[str, None] = {}
 
@@ -183,6 +207,8 @@ class _Interpreter:
         label = explicit or f"{motion} (modal)"
         if self.nurbs is not None:
             self._check_inside_nurbs(block, explicit, self.nurbs.where)
+        if motion is None and self.motion in ("G0", "G1"):
+            self._check_axis_alone(block)
         self._check_users(block, motion)
         if block.has_axes() and motion not in AXIS_MOTIONS:
             word = next(words[a] for a in "XYZ" if a in words).name
@@ -232,6 +258,15 @@ class _Interpreter:
             if code in END_M:
                 raise gcode_error(block.where, code, f"the program ends inside the NURBS block "
                                   f"opened at {opened}", "G5.3 before the end")  # fmt: skip
+
+    def _check_axis_alone(self, block: Block) -> None:
+        """Refuse a tool vector on a line without axis words under modal G0/G1."""
+        word = next((block.words[x] for x in "IJK" if x in block.words), None)
+        if word is not None:
+            raise gcode_error(block.where, word.name, f"a tool vector without a move under "
+                              f"{self.motion} (a reorientation in place is not supported)",
+                              "the tool vector on the G0 or G1 whose end it is the tool axis "
+                              "of, with its X, Y or Z words")  # fmt: skip
 
     def _check_users(self, block: Block, motion: str | None) -> None:
         active = set(block.g.values()) | ({motion} if motion else set())
@@ -303,7 +338,7 @@ class _Interpreter:
                                   "G5.2 and its control points first")  # fmt: skip
             spline = self.nurbs.close(block, label)
             self._require_feed(label, where)
-            self._emit(spline, "feed", self.nurbs.where)
+            self._emit(spline, "feed", self.nurbs.where, self._axis_ends(self.tool_axis))
             self.position = spline.control_points[-1]
             self.nurbs, self.motion, self.g5_tangent = None, None, None
         elif code == "G5.2":
@@ -320,8 +355,11 @@ class _Interpreter:
             end = target(block, self.position, modes)
             geometry: Geometry
             tangent = None
+            before = self.tool_axis
             if code in ("G0", "G1"):
                 geometry = Line(self.position, end)
+                self.tool_axis = modal_tool_axis(block, label, self.tool_axis,
+                                                 self.position, end)  # fmt: skip
             elif code in ("G2", "G3"):
                 geometry = arc(code, block, label, self.position, end, modes)
             elif code == "G5":
@@ -330,10 +368,19 @@ class _Interpreter:
             else:
                 geometry = quadratic(block, label, self.position, end, modes)
             self.g5_tangent = tangent
-            self._emit(geometry, "rapid" if code == "G0" else "feed", where)
+            self._emit(geometry, "rapid" if code == "G0" else "feed", where,
+                       self._axis_ends(before))
             self.position = geometry.end if isinstance(geometry, Arc) else end
 
-    def _emit(self, geometry: Geometry, motion: MotionKind, source: str) -> None:
+    def _axis_ends(self, before: Point | None) -> AxisEnds | None:
+        """The tool axis at a move's start (``before`` it; the new one if none was in effect)
+        and end (the one in effect after it)."""
+        if self.tool_axis is None:
+            return None
+        return (self.tool_axis if before is None else before, self.tool_axis)
+
+    def _emit(self, geometry: Geometry, motion: MotionKind, source: str,
+              tool_axis: AxisEnds | None = None) -> None:
         if isinstance(geometry, Line):
             points: tuple[Point, ...] = (geometry.start, geometry.end)
         elif isinstance(geometry, Spline):
@@ -344,4 +391,4 @@ class _Interpreter:
             return
         feed = self.feed if motion == "feed" else None
         self.moves.append(Move(geometry, motion, feed, source, self.exact_stop,
-                               self.blend_tolerance))  # fmt: skip
+                               self.blend_tolerance, tool_axis))  # fmt: skip

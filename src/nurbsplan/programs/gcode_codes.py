@@ -108,7 +108,9 @@ LETTERS = frozenset("FSTXYZIJKRPQLH")
 
 #: Letters refused, with why and what is expected instead.
 REFUSED_LETTERS: Mapping[str, tuple[str, str]] = {
-    **dict.fromkeys("ABC", ("rotary axes are not supported", "X, Y and Z words only")),
+    **dict.fromkeys("ABC", ("rotary axes are not supported", "X, Y and Z words for the "
+                    "position and I J K tool vectors on G0/G1 for the tool axis (from the tip "
+                    "towards the spindle, in the program's coordinates)")),
     **dict.fromkeys("UVW", ("the U, V and W axes are not supported", "X, Y and Z words only")),
     "D": ("cutter radius compensation is not supported", "no D word (and G40)"),
 }  # fmt: skip

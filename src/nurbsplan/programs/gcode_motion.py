@@ -1,9 +1,10 @@
 """The geometry of one G-code motion from its line's words and the modal state.
 
 Pure construction of :class:`~nurbsplan.programs.moves.Line` end points, :class:`Arc` values
-(G2/G3), Bezier :class:`Spline` values (G5, G5.1) and the NURBS of a G5.2 ... G5.3 block
-(:class:`NurbsBlock`), in metres, with LinuxCNC's rules and checks; the interpreter
-(:mod:`nurbsplan.programs.gcode`) keeps the modal state and emits the moves.
+(G2/G3), Bezier :class:`Spline` values (G5, G5.1), the NURBS of a G5.2 ... G5.3 block
+(:class:`NurbsBlock`), in metres, with LinuxCNC's rules and checks, and the tool vector of a
+G0/G1 (:func:`tool_vector`); the interpreter (:mod:`nurbsplan.programs.gcode`) keeps the modal
+state and emits the moves.
 """
 
 from __future__ import annotations
@@ -28,6 +29,11 @@ MAX_ARC_TURNS = 10_000
 
 #: Largest order L of a G5.2 NURBS (degree 15).
 MAX_NURBS_ORDER = 16
+
+#: Tool vectors closer than this angle (rad) are the same axis: 1 nrad, far above the
+#: round-off of normalising one vector written with other digits (``I1 J1 K1``, ``I2 J2 K2``)
+#: and far below any orientation a program means to change.
+TOOL_AXIS_ATOL_RAD = 1e-9
 
 
 @dataclass(frozen=True)
@@ -65,6 +71,74 @@ def target(block: Block, start: Point, modes: Modes) -> Point:
             p[axis] = p[axis] + value if modes.incremental else value
             check_point((p[0], p[1], p[2]), block.where, word.name)
     return (p[0], p[1], p[2])
+
+
+def tool_vector(block: Block, label: str) -> Point | None:
+    """The unit tool axis of a G0/G1 line's I J K words (tool centre point control type 2,
+    as Fanuc's G43.5): from the tool tip towards the spindle, in the program's coordinates.
+
+    The vector is a direction, not a distance: G20/G21 and G90/G91 do not change it, and its
+    length does not matter. None when the line has no I, J or K.
+
+    Raises
+    ------
+    InvalidInputError
+        Only some of I, J and K given (naming the first given and the missing letters), or a
+        zero or non-finite vector.
+    """
+    words = block.words
+    given = [words[letter] for letter in "IJK" if letter in words]
+    if not given:
+        return None
+    if len(given) < 3:
+        missing = " and ".join(letter for letter in "IJK" if letter not in words)
+        raise gcode_error(block.where, given[0].name, f"a tool vector on {label} without "
+                          f"{missing}", "all three of I, J and K (the tool axis) on a G0 or "
+                          "G1 that gives any of them")  # fmt: skip
+    i, j, k = (float(w.value) for w in given)
+    norm = math.hypot(i, j, k)
+    shown = " ".join(w.name for w in given)
+    if not (math.isfinite(norm) and norm > 0):
+        raise gcode_error(block.where, given[0].name, f"the tool vector {shown} has length "
+                          f"{norm!r}", "a nonzero direction (I J K from the tool tip towards "
+                          "the spindle)")  # fmt: skip
+    axis = (i / norm, j / norm, k / norm)
+    if not all(math.isfinite(x) for x in axis):
+        raise gcode_error(block.where, given[0].name, f"the tool vector {shown} does not "
+                          "normalise to a finite direction", "a nonzero direction")  # fmt: skip
+    return axis
+
+
+def axis_angle(a: Point, b: Point) -> float:
+    """The angle (rad) between the unit vectors ``a`` and ``b``, accurate near 0."""
+    cross = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    return math.atan2(math.hypot(*cross), a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+
+
+def modal_tool_axis(block: Block, label: str, current: Point | None, start: Point,
+                    end: Point) -> Point | None:
+    """The tool axis in effect after a G0/G1 line from ``start`` to ``end`` (m): its tool
+    vector if it gives one, else ``current``.
+
+    Raises
+    ------
+    InvalidInputError
+        What :func:`tool_vector` refuses, and a vector that turns the axis in effect by more
+        than :data:`TOOL_AXIS_ATOL_RAD` on a move that goes nowhere (``end`` within
+        ``nurbs.MIN_EXTENT_M`` of ``start``): a reorientation in place, which a path planner
+        cannot follow (the move is dropped, and the axis would jump at a joint).
+    """
+    axis = tool_vector(block, label)
+    if axis is None:
+        return current
+    if current is not None and math.dist(start, end) <= MIN_EXTENT_M:
+        angle = axis_angle(current, axis)
+        if angle > TOOL_AXIS_ATOL_RAD:
+            raise gcode_error(block.where, block.words["I"].name, f"the tool axis turns by "
+                              f"{math.degrees(angle):.6g} deg on a {label} that does not move "
+                              "(a reorientation in place is not supported)", "the new tool "
+                              "vector on a move to another point")  # fmt: skip
+    return axis
 
 
 def arc(code: str, block: Block, label: str, start: Point, end: Point, modes: Modes) -> Arc:

@@ -9,7 +9,8 @@ the moves into :class:`~nurbsplan.geometry.path.Path` contours joined by rapids.
 
 Conventions: SI units (m, m/s); points are float tuples ``(x, y, z)``; an arc turns
 counter-clockwise about its ``normal`` (right-hand rule), so G2 (clockwise in the XY plane,
-seen from +Z) has ``normal = (0, 0, -1)`` and G3 ``(0, 0, 1)``.
+seen from +Z) has ``normal = (0, 0, -1)`` and G3 ``(0, 0, 1)``. A tool axis is a unit vector
+from the tool tip towards the spindle (APT / ISO 3592 CL data), in the workpiece frame.
 """
 
 from __future__ import annotations
@@ -18,6 +19,9 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 Point = tuple[float, float, float]
+
+#: The tool axis at a move's start and at its end (unit vectors, workpiece frame).
+AxisEnds = tuple[Point, Point]
 
 #: Motion kinds of a move, and of a trajectory sample (``"blend"`` only appears in plans).
 MotionKind = Literal["feed", "rapid"]
@@ -99,6 +103,10 @@ class Move:
     blend_tolerance : float or None
         The largest deviation (m) a corner blend at the end of this move may have (G64 P);
         None: the job's ``limits.corner_tolerance_um`` decides.
+    tool_axis : (Point, Point) or None
+        The tool axis (unit vectors from the tip towards the spindle, workpiece frame) at the
+        move's start and at its end, as the program gives it (G-code I J K tool vectors on
+        G0/G1, modal); None where the program gives none up to this move (and for DXF).
     """
 
     geometry: Geometry
@@ -107,6 +115,7 @@ class Move:
     source: str
     exact_stop: bool = True
     blend_tolerance: float | None = None
+    tool_axis: AxisEnds | None = None
 
 
 @dataclass(frozen=True)

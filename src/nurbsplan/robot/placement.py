@@ -20,9 +20,11 @@ Tool orientation along the path (of the TCP frame, in the base frame):
   :func:`nurbsplan.robot.joint_path.joint_path_from_points` (:func:`rolled_motion`).
 
 With ``Placement.tool_axis`` (``"constant"`` and ``"free_roll"`` only) the tool axis is not the
-constant one but set by lead and tilt angles relative to the path, or by an axis curve given
-with it (:mod:`nurbsplan.robot.tilt`); the constant orientation is swung onto that axis by the
-smallest rotation (:func:`tilted_motion`), and a free roll turns it about the axis on top.
+constant one but set by lead and tilt angles relative to the path, by an axis curve given
+with it (:mod:`nurbsplan.robot.tilt`), or by axes at points along it (a program's tool
+vectors, :mod:`nurbsplan.robot.axis_points`); the constant orientation is swung onto that
+axis by the smallest rotation (:func:`tilted_motion`), and a free roll turns it about the axis
+on top.
 
 :func:`tcp_motion` also gives the s-derivatives of the TCP pose up to third order (position and
 angular velocity), the input of the joint-path derivatives. In tangent mode the rotation's
@@ -37,6 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nurbsplan.errors import InvalidInputError
+from nurbsplan.robot.axis_points import AxisPoints
 from nurbsplan.robot.jets import Jet, frame_rates, tangent_frame
 from nurbsplan.robot.roll import RollSpline, rolled
 from nurbsplan.robot.tilt import AxisCurve, LeadTilt, ToolAxis, lead_tilt_axis, swing
@@ -85,7 +88,7 @@ class Placement:
         follows as closely as possible. Default: tool z down, x along +X of the base.
     roll : RollSpline, optional
         ``"free_roll"`` only: the tool's roll about its axis along s (None: no roll).
-    tool_axis : LeadTilt or AxisCurve, optional
+    tool_axis : LeadTilt, AxisCurve or AxisPoints, optional
         ``"constant"`` and ``"free_roll"`` only: the tool axis along the path (None: the
         constant orientation's z axis; :mod:`nurbsplan.robot.tilt`).
     """
@@ -119,14 +122,15 @@ class Placement:
                 "orientation \"free_roll\""
             )
         if self.tool_axis is not None:
-            if not isinstance(self.tool_axis, LeadTilt | AxisCurve):
+            if not isinstance(self.tool_axis, LeadTilt | AxisCurve | AxisPoints):
                 raise InvalidInputError(
                     f"tool_axis is a {type(self.tool_axis).__name__}; expected a LeadTilt, an "
-                    "AxisCurve or None"
+                    "AxisCurve, an AxisPoints or None"
                 )
             if self.orientation == "tangent":
                 raise InvalidInputError(
-                    "a tool axis (lead/tilt angles or an axis curve) is given with orientation "
+                    "a tool axis (lead/tilt angles, an axis curve or axis points) is given with "
+                    "orientation "
                     "\"tangent\"; expected orientation \"constant\" or \"free_roll\" (the "
                     "tangent rule sets the tool axis itself)"
                 )
@@ -314,7 +318,8 @@ def tilted_motion(placement: Placement, motion: TcpMotion, tangent: list[ArrayLi
     s : array_like, shape (n,)
         Arc lengths (m).
     u : array_like, shape (n,), optional
-        The samples' curve parameters: an axis curve is taken there (else at ``u(s)``).
+        The samples' curve parameters: an axis curve is taken there (else at ``u(s)``);
+        axis points need only ``s``.
     """
     law = placement.tool_axis
     if law is None:

@@ -19,6 +19,8 @@ CL-data convention of APT and ISO 3592, so the TCP's z axis is ``-a``):
   form of 5-axis tool paths: Langeron, Duc, Lartigue and Bourdet, "A new format for 5-axis
   tool path computation, using Bspline curves", Computer-Aided Design 36 (2004) 1219-1229);
   ``a = (A(u) - C(u)) / |A(u) - C(u)|``.
+- :class:`~nurbsplan.robot.axis_points.AxisPoints`: the axis given at points along the path
+  (a program's tool vectors), interpolated in gnomonic coordinates.
 
 The tool frame (:func:`swing`) is the constant orientation ``R_0`` turned by the smallest
 rotation that takes its z axis ``z_0`` onto ``z = -a`` (no twist about the axis):
@@ -48,6 +50,7 @@ from nurbsplan.errors import InvalidInputError
 from nurbsplan.geometry.arc_jets import compose, parameter_jet
 from nurbsplan.geometry.arclength import ArcLength
 from nurbsplan.geometry.nurbs import NurbsCurve
+from nurbsplan.robot.axis_points import AxisPoints
 from nurbsplan.robot.jets import Jet, cross, dot, frame_rates, leibniz, normalize, tangent_frame
 
 FloatArray = NDArray[np.float64]
@@ -278,7 +281,7 @@ class AxisCurve:
         return normalize(d)
 
 
-ToolAxis = LeadTilt | AxisCurve
+ToolAxis = LeadTilt | AxisCurve | AxisPoints
 
 
 def lead_tilt_axis(tangent: Jet, normal: FloatArray, lead: Jet, tilt: Jet) -> Jet:
