@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -47,6 +47,7 @@ from nurbsplan.errors import InfeasibleError
 from nurbsplan.geometry.path import Path, Segment, make_path
 from nurbsplan.geometry.primitives import line_curve
 from nurbsplan.pipeline import VerifiedPlan, plan_constant, plan_variable_feedrate
+from nurbsplan.program_axes import piece_axis, rapid_axis, with_axis
 from nurbsplan.program_plan import (
     MOTIONS,
     PlannedPiece,
@@ -59,6 +60,7 @@ from nurbsplan.program_roll import RollLog, RollPolicy, choose_piece_roll, end_a
 from nurbsplan.programs.build import Contour, Item, Rapid
 from nurbsplan.progress import Fraction, monotone, part
 from nurbsplan.rapids import plan_rapid
+from nurbsplan.robot.axis_points import AxisPoints
 from nurbsplan.robot.branch import IkOptions
 from nurbsplan.robot.joint_path import joint_path
 from nurbsplan.robot.opw import Configuration, opw_forward
@@ -98,6 +100,10 @@ class ProgramOptions:
     #: With a base scenario in free-roll mode: how each piece's roll is searched
     #: (:mod:`nurbsplan.program_roll`); None plans the constant orientation.
     roll: RollPolicy | None = None
+    #: The job's constant lead/tilt angles, applied piece by piece
+    #: (:func:`nurbsplan.program_axes.piece_axis`; the base scenario's own tool axis is
+    #: only its start's).
+    lead_tilt: LeadTilt | None = None
 
 
 def _configured(base: Scenario, path: Path, feedrate: float, seed: FloatArray | None,
@@ -151,17 +157,21 @@ def _plan_path(
 
 
 def _ik_at(base: Scenario, start: np.ndarray, end: np.ndarray, seed: FloatArray,
-           configuration: object) -> FloatArray:
+           configuration: object, tool_axis: tuple[Any, Any] | None = None) -> FloatArray:
     """Joint angles at ``end`` (workpiece frame) on the program's configuration, next to
-    ``seed``, with the tool orientation of ``seed`` (a rapid keeps the orientation the move
-    before ended in): the end of the straight line from ``start``."""
+    ``seed``: with the rapid's tool vector at its end, else the tool orientation of ``seed`` (a
+    rapid keeps the orientation the move before ended in)."""
     line = make_path([Segment(line_curve(start, end), "line")])
     options = IkOptions(configuration=configuration,  # type: ignore[arg-type]
                         seed=tuple(float(x) for x in seed))
-    rotation = (opw_forward(base.robot.opw, seed[None, :])[0] @ base.placement.tool_in_flange
-                )[:3, :3]
-    placement = replace(base.placement, orientation="constant", roll=None, tool_axis=None,
-                        tool_rotation_in_base=rotation)
+    if tool_axis is not None:
+        law = AxisPoints(np.zeros(1), np.asarray(tool_axis[1], dtype=float)[None, :])
+        placement = replace(base.placement, orientation="constant", roll=None, tool_axis=law)
+    else:
+        rotation = (opw_forward(base.robot.opw, seed[None, :])[0]
+                    @ base.placement.tool_in_flange)[:3, :3]
+        placement = replace(base.placement, orientation="constant", roll=None,
+                            tool_axis=None, tool_rotation_in_base=rotation)
     jp = joint_path(line.curve, base.robot, placement, np.array([line.length]),
                     arc=line.arc, options=options)
     result: FloatArray = jp.q[-1]
@@ -229,7 +239,7 @@ def plan_program(
                 if j == 0 and k in ahead:
                     sc, plan = ahead.pop(k)
                 else:
-                    sc = _piece_scenario(base, path, options, q_prev, configuration)
+                    sc = _piece_scenario(base, paths, j, options, q_prev, configuration)
                     within = part(progress, (k + j / len(paths)) * share,
                                   (k + (j + 1) / len(paths)) * share)
                     sc, plan = plan_piece(sc, label, within)
@@ -246,7 +256,8 @@ def plan_program(
         a, b = np.asarray(rapid.start, float), np.asarray(rapid.end, float)
         if options.rapids == "linear":
             path = make_path([Segment(line_curve(a, b), "line", rapid.source)])
-            sc = _configured(base, path, options.rapid_feedrate, q_prev, configuration)
+            sc = _configured(with_axis(base, rapid_axis(path, rapid.tool_axis)), path,
+                             options.rapid_feedrate, q_prev, configuration)
             if rolls is not None:  # the roll is held along a linear rapid
                 sc = hold(_seeded(sc, q_prev), 0.0 if psi is None else psi)
                 psi = 0.0 if psi is None else psi
@@ -263,22 +274,26 @@ def plan_program(
         if q_prev is None:  # a program that starts with a rapid: its start pose, with the
             # whole turns (A1, A4, A6) nearest to the first contour's start: no needless turn
             towards = _first_contour_start(base, items, options, configuration)
-            first = _configured(base, make_path([Segment(line_curve(a, b), "line")]),
+            start_axis = (None if rapid.tool_axis is None else
+                          AxisPoints(np.zeros(1), np.asarray(rapid.tool_axis[0])[None, :]))
+            first = _configured(with_axis(base, start_axis),
+                                make_path([Segment(line_curve(a, b), "line")]),
                                 base.feedrate_max, towards, configuration)
             assert first.ik is not None
             q_prev = np.asarray(first.ik.seed, float)
             configuration = first.ik.configuration
         nxt = items[k + 1] if k + 1 < len(items) else None
         if isinstance(nxt, Contour):  # the rapid ends where the next contour starts
-            path = _pieces(nxt, base, options)[0]
-            sc = _piece_scenario(base, path, options, q_prev, configuration)
+            first_pieces = _pieces(nxt, base, options)
+            path = first_pieces[0]
+            sc = _piece_scenario(base, first_pieces, 0, options, q_prev, configuration)
             if rolls is not None:  # its roll first: a joint rapid reaches any start pose
                 psi = None
                 label = f"contour {nxt.index + 1} (from {path.segments[0].source})"
                 ahead[k + 1] = sc, _ = plan_piece(sc, label, None, q_prev)
             target = _start_pose(sc)
         else:
-            target = _ik_at(base, a, b, q_prev, configuration)
+            target = _ik_at(base, a, b, q_prev, configuration, rapid.tool_axis)
         move = plan_rapid(q_prev, target, base.limits, period)
         pieces.append(PlannedPiece("rapid", None, rapid.source, clock,
                                    float(move.t[-1]), move=move))
@@ -291,14 +306,17 @@ def plan_program(
     return whole
 
 
-def _piece_scenario(base: Scenario, path: Path, options: ProgramOptions,
+def _piece_scenario(base: Scenario, paths: tuple[Path, ...], j: int, options: ProgramOptions,
                     q_prev: FloatArray | None, configuration: object) -> Scenario:
-    """A contour piece's scenario: its feedrate caps, anchored on the program's configuration
-    next to ``q_prev``; in free-roll mode its IK seed stays ``q_prev`` (a roll is planned on
-    the branch nearest to where the move before ended)."""
+    """Piece ``j`` of a contour cut into ``paths``: its tool axis
+    (:func:`nurbsplan.program_axes.piece_axis`) and feedrate caps, anchored on the program's
+    configuration next to ``q_prev``; in free-roll mode its IK seed stays ``q_prev`` (a roll
+    is planned on the branch nearest to where the move before ended)."""
+    path = paths[j]
     cap, caps = (_block_caps(path, base.feedrate_max) if options.mode == "variable"
                  else (_piece_cap(path), None))
-    sc = _configured(base, path, cap, q_prev, configuration, caps)
+    sc = _configured(with_axis(base, piece_axis(base, paths, j, options.lead_tilt)), path,
+                     cap, q_prev, configuration, caps)
     if options.roll is not None and base.placement.orientation == "free_roll":
         sc = _seeded(sc, q_prev)
     return sc
@@ -308,8 +326,7 @@ def _pieces(contour: Contour, base: Scenario, options: ProgramOptions) -> tuple[
     """A contour's pieces: cut at its stops; in constant mode where F changes too (one F per
     S-curve); with lead/tilt angles at its G1 joints too (the tool axis's rate jumps with the
     curvature there, and with it the joint velocities, which only a stop can take)."""
-    axis = base.placement.tool_axis
-    tilted = isinstance(axis, LeadTilt) and not axis.is_zero
+    tilted = options.lead_tilt is not None and not options.lead_tilt.is_zero
     return contour.pieces(at_feed_changes=options.mode == "constant", at_g1=tilted)
 
 
@@ -319,8 +336,8 @@ def _first_contour_start(base: Scenario, items: tuple[Item, ...], options: Progr
     contour = next((i for i in items if isinstance(i, Contour)), None)
     if contour is None:
         return None
-    path = _pieces(contour, base, options)[0]
-    return _start_pose(_configured(base, path, _piece_cap(path), None, configuration))
+    paths = _pieces(contour, base, options)
+    return _start_pose(_piece_scenario(base, paths, 0, options, None, configuration))
 
 
 def _seeded(sc: Scenario, q_prev: FloatArray | None) -> Scenario:

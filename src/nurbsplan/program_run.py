@@ -32,6 +32,7 @@ from nurbsplan.errors import InfeasibleError, NurbsplanError
 from nurbsplan.io.tables import ChunkedTable
 from nurbsplan.jobs import JobSpec
 from nurbsplan.machining import MOTIONS, ProgramOptions, ProgramPlan, contour_summary, plan_program
+from nurbsplan.program_axes import piece_axis, stop_around_normal_moves, with_axis
 from nurbsplan.program_roll import RollPolicy, objective_for
 from nurbsplan.programs.build import Contour, Item, Rapid, program_path
 from nurbsplan.programs.load import is_modal, load_program
@@ -45,7 +46,8 @@ from nurbsplan.report_text import (
     setup_facts,
 )
 from nurbsplan.robot.opw import Configuration
-from nurbsplan.scenario import Scenario, base_scenario
+from nurbsplan.robot.tilt import LeadTilt
+from nurbsplan.scenario import Scenario, anchored, base_scenario
 
 Progress = Callable[[str], None]
 
@@ -91,10 +93,12 @@ def compute_program(job: JobSpec, progress: Progress = _quiet) -> ProgramRunResu
     assert spec.program is not None
     program = load_program(spec.program, layer=spec.layer, clearance=spec.clearance,
                            gap_tolerance=spec.gap_tolerance)
+    if job.placement.lead_tilt is not None and not job.placement.lead_tilt.is_zero:
+        program = stop_around_normal_moves(program)  # a leaned tool is not blended there
     items = program_path(program, corner_tolerance=job.limits.corner_tolerance,
                          modal=is_modal(spec.program))
     first = next(i for i in items if isinstance(i, Contour))
-    scenario = base_scenario(job, first.path)
+    scenario = _first_pose(job, base_scenario(job, first.path), first)
     result = ProgramRunResult(job, program, items, scenario)
     result.timings["read_and_build"] = time.perf_counter() - start
 
@@ -123,6 +127,23 @@ def compute_program(job: JobSpec, progress: Progress = _quiet) -> ProgramRunResu
 _Modes = tuple[dict[str, ProgramPlan], dict[str, str]]
 
 
+def _lead_tilt(job: JobSpec) -> LeadTilt | None:
+    law = job.placement.lead_tilt
+    return None if law is None or law.is_zero else law
+
+
+def _first_pose(job: JobSpec, base: Scenario, first: Contour) -> Scenario:
+    """The base scenario with the tool axis of the program's first piece, anchored there: the
+    configuration table and the choice of configuration are made at the program's first
+    pose (lead/tilt angles or tool vectors included)."""
+    pieces = first.pieces()
+    law = piece_axis(base, pieces, 0, _lead_tilt(job))
+    if law is None:
+        return base
+    return anchored(replace(with_axis(base, law), curve=pieces[0].curve, arc=pieces[0].arc,
+                            ik=None))
+
+
 def _configuration_of(scenario: Scenario) -> Configuration | None:
     return None if scenario.ik is None else scenario.ik.configuration
 
@@ -141,6 +162,7 @@ def _plan_modes(job: JobSpec, scenario: Scenario, items: tuple[Item, ...],
             rapids=job.planner.rapids,  # type: ignore[arg-type]
             rapid_feedrate=job.limits.rapid_feedrate or job.limits.feedrate_max,
             feedrate_bounds=job.planner.feedrate_bounds,
+            lead_tilt=_lead_tilt(job),
         )
         label = f"planning the program ({mode} feedrate)"
         progress(f"{label} ...")

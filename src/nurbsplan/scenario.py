@@ -198,8 +198,11 @@ def robot_from_job(job: JobSpec) -> RobotModel:
 
 def base_scenario(job: JobSpec, path: Path) -> Scenario:
     """The job's robot, placement, limits and period on ``path`` (a program's first contour:
-    :func:`nurbsplan.machining.plan_program` replaces the path piece by piece)."""
-    return _scenario(job, path.curve, path.arc)
+    :func:`nurbsplan.machining.plan_program` replaces the path piece by piece), without the
+    job's lead/tilt angles: a program applies them piece by piece
+    (:mod:`nurbsplan.program_axes`; a plunge has no path frame to lean the tool in)."""
+    plain = replace(job, placement=replace(job.placement, lead_tilt=None))
+    return _scenario(plain, path.curve, path.arc)
 
 
 def scenario_from_job(job: JobSpec) -> Scenario:

@@ -153,9 +153,10 @@ class AxisPoints:
             object.__setattr__(self, "_spline", spline)
 
     @classmethod
-    def from_path(cls, path: Path) -> AxisPoints:
+    def from_path(cls, path: Path, default: ArrayLike | None = None) -> AxisPoints:
         """The axes of a path's segments (``Segment.tool_axis``) at its segment ends
-        (``path.s_breaks``).
+        (``path.s_breaks``); ``default`` (a unit axis) for segments without one, else those
+        are refused.
 
         Raises
         ------
@@ -165,7 +166,11 @@ class AxisPoints:
         """
         segments = path.segments
         ends = []
+        fallback = None if default is None else np.asarray(default, dtype=float)
         for i, seg in enumerate(segments):
+            if seg.tool_axis is None and fallback is not None:
+                ends.append(np.array([fallback, fallback]))
+                continue
             if seg.tool_axis is None:
                 raise InvalidInputError(
                     f"{seg.source or f'segment {i}'} has no tool axis; expected every segment "
