@@ -266,6 +266,12 @@ def _scenario(job: JobSpec, curve: NurbsCurve, arc: ArcLength) -> Scenario:
     return anchored(scenario)
 
 
+#: Samples of the coarse walk along the path that fixes the anchored branch's whole turns, and
+#: the largest joint step (rad) between them for the walk to be trusted.
+ANCHOR_SAMPLES = 33
+ANCHOR_MAX_STEP = np.radians(30.0)
+
+
 def anchored(scenario: Scenario) -> Scenario:
     """The scenario with its IK branch fixed by the solution at the path's start: the
     configuration ``scenario.ik`` asks for, else the job's fixed one, else the nearest to the
@@ -312,13 +318,24 @@ def _whole_turns(scenario: Scenario, configuration: Any, options: IkOptions | No
     from nurbsplan.robot.branch_grid import branch_reference
 
     seed = None if options is None else options.seed
+    grid = np.linspace(0.0, scenario.arc.length, ANCHOR_SAMPLES)
     try:
-        reference = branch_reference(scenario.curve, scenario.robot, scenario.placement,
-                                     scenario.arc, IkOptions(configuration=configuration,
-                                                             seed=seed))
+        walk = joint_path(scenario.curve, scenario.robot, scenario.placement, grid,
+                          arc=scenario.arc,
+                          options=IkOptions(configuration=configuration, seed=seed))
     except NurbsplanError:
         return q0
-    first: np.ndarray = reference.q[0]
+    if np.abs(np.diff(walk.q, axis=0)).max(initial=0.0) > ANCHOR_MAX_STEP:
+        # too coarse for this path (a fast tool rotation): the fine walk of the planners
+        try:
+            walk_q = branch_reference(scenario.curve, scenario.robot, scenario.placement,
+                                      scenario.arc, IkOptions(configuration=configuration,
+                                                              seed=seed)).q
+        except NurbsplanError:
+            return q0
+    else:
+        walk_q = walk.q
+    first: np.ndarray = walk_q[0]
     return first
 
 
