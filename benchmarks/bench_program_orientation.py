@@ -67,7 +67,8 @@ def with_vectors(program: str) -> str:
 CASES = {
     "constant orientation": ("", POCKET),
     "free roll": ('orientation = "free_roll"\n', POCKET),
-    "lead 5 deg": ("lead_deg = 5\n", POCKET),
+    # an exact-stop corner would turn a leaned axis at rest: the square is blended here
+    "lead 5 deg (square blended)": ("lead_deg = 5\n", POCKET.replace("G61", "G64 P0.01")),
     "tool vectors": ("", with_vectors(POCKET)),
 }
 

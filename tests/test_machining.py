@@ -245,3 +245,23 @@ def test_a_start_at_a1_180_deg_takes_the_whole_turns_its_path_needs(tmp_path) ->
     assert sum(p.duration for p in rapids[:2]) < 0.6  # a 360 deg turn of A1 takes > 2 s
     lim = plan.report
     assert lim.passed
+
+
+def test_the_constant_planner_takes_a_plunge_blended_within_10_um(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Regression: the joint path table refused the 10 um blend between a plunge and a line
+    ("relative error of derivative 3 ... no longer shrinks" at 4 intervals): the joint jerk
+    varies by orders of magnitude within the 40 um blend, and its error halves only from 8
+    intervals on. The constant planner now plans it, verified at every sample."""
+    from nurbsplan.jobs import load_job
+    from nurbsplan.program_run import compute_program
+
+    (tmp_path / "p.ngc").write_text(
+        "G21 G90 G17 G64 P0.01\nF3000\nG0 Z5\nG0 X0 Y0\nG1 Z0 F600\nG1 X40 F3000\nG0 Z5\nM2\n")
+    job = tmp_path / "job.toml"
+    job.write_text('[path]\nprogram = "p.ngc"\n[planner]\nmode = "constant"\n')
+    result = compute_program(load_job(job))
+    plan = result.plans["constant"]
+    assert plan.feasible and plan.report.passed
+    blends = [s for p in plan.pieces if p.path is not None for s in p.path.segments
+              if s.kind == "blend"]
+    assert len(blends) == 1  # the plunge's corner is blended, not a stop

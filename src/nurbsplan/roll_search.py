@@ -329,7 +329,10 @@ def search_roll(
     # and a local search in 8 coordinates rarely gets far on a few dozen plans: scan them
     # (with a pinned start: rolls turning at a constant rate from the pinned angle)
     ramp = np.ones(k) if pinned is None else np.linspace(0.0, 1.0, k)
-    scanned = [
+    # a pinned start also tries the roll back to the constant orientation at the piece's end
+    # (the way back for the pieces after it) before the scan
+    back = [] if not pinned else [trial(reference * (1.0 - ramp))]
+    scanned = back + [
         trial(reference + a * ramp)
         for a in np.linspace(-np.pi, np.pi, SEARCH_SCAN + 1)[1:]
         if abs(a) > 1e-9

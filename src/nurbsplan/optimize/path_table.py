@@ -51,6 +51,12 @@ differences are real jumps (a C1 knot's q'', a corner's q') and are kept."""
 TABLE_MAX_PIECE_INTERVALS = 1 << 16
 """Refinement gives up beyond this many intervals in one piece (between two breaks)."""
 
+TABLE_STALL_INTERVALS = 64
+"""A piece whose error stops halving is refused only from this many intervals on: before, the
+refinement may not have reached the asymptotic rate yet (a 10 um corner blend of a plunge,
+whose joint jerk varies by orders of magnitude within its 40 um, halved its error only from 8
+intervals on and was refused at 4)."""
+
 SOURCE_CHUNK = 50_000
 """Points per call of the source (bounds the memory of the IK's temporaries)."""
 
@@ -321,7 +327,8 @@ def tabulate_path(
             if worst <= rtol:
                 error[p] = err
                 continue
-            if worst > 0.5 * float(np.max(error[p])) or 2 * count[p] > TABLE_MAX_PIECE_INTERVALS:
+            stalled = worst > 0.5 * float(np.max(error[p])) and count[p] >= TABLE_STALL_INTERVALS
+            if stalled or 2 * count[p] > TABLE_MAX_PIECE_INTERVALS:
                 d = int(np.argmax(err))
                 raise InvalidInputError(
                     f"joint path table: relative error of derivative {d} is {err[d]:.3g} on "
