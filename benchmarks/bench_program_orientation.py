@@ -19,6 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from nurbsplan.errors import NurbsplanError
 from nurbsplan.jobs import load_job
 from nurbsplan.program_run import compute_program, program_summary
 
@@ -100,7 +101,12 @@ def main() -> None:
     for mode in modes:
         for name, (placement, program) in CASES.items():
             with tempfile.TemporaryDirectory() as tmp:
-                r = run(Path(tmp), placement, program, mode, args.budget)
+                try:
+                    r = run(Path(tmp), placement, program, mode, args.budget)
+                except NurbsplanError as exc:
+                    print(f"| {name} | {mode} | no plan | - | - | {str(exc)[:160]} |",
+                          flush=True)
+                    continue
             roll = r["roll"]
             note = "-" if not isinstance(roll, dict) else (
                 f"kept {roll['kept']}; {roll['machining_time_s']}; search "
