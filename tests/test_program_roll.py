@@ -103,10 +103,12 @@ def test_pieces_start_where_the_piece_before_ended(planned) -> None:  # type: ig
     log = rolled.rolls.pieces
     assert len(log) == 3
     first, second, third = log
-    assert first["pinned_start_deg"] is None and not first["with_rapid_to_start"]
+    # the rapids a roll changes are counted: to a free start after a joint rapid, and from a
+    # contour's last piece to the next contour
+    assert first["pinned_start_deg"] is None and not first["rapids_counted"]
     assert second["pinned_start_deg"] == first["end_deg"]  # pinned to where piece 1 ended
-    assert not second["with_rapid_to_start"]
-    assert third["pinned_start_deg"] is None and third["with_rapid_to_start"]
+    assert second["rapids_counted"]
+    assert third["pinned_start_deg"] is None and third["rapids_counted"]
     for entry in log:  # the searched roll never plans slower than the reference
         assert entry["searched_s"] <= entry["reference_s"]
     # the star keeps a roll (-135 deg uniform, 3.5719 -> 3.5416 s as a single curve), so the

@@ -213,18 +213,32 @@ def plan_program(
     # before the joint rapid that goes to its start pose
 
     def plan_piece(sc: Scenario, label: str, within: Fraction | None,
-                   rapid_from: FloatArray | None = None) -> tuple[Scenario, VerifiedPlan]:
+                   rapid_from: FloatArray | None = None,
+                   rapid_to: FloatArray | None = None) -> tuple[Scenario, VerifiedPlan]:
         if rolls is None:
             return sc, _plan_path(sc, options, label, within)
         assert options.roll is not None
 
-        def approach(r: Scenario) -> float:
-            assert rapid_from is not None
-            return float(plan_rapid(rapid_from, _start_pose(r), base.limits, period).t[-1])
+        def rapids(r: Scenario) -> float:
+            """The joint rapids the roll changes: to the piece's start (a free start) and
+            from its end to the next contour's start (its constant-orientation pose)."""
+            total = 0.0
+            if rapid_from is not None:
+                total += float(plan_rapid(rapid_from, _start_pose(r), base.limits,
+                                          period).t[-1])
+            if rapid_to is not None:
+                total += float(plan_rapid(_end_pose(r), rapid_to, base.limits, period).t[-1])
+            return total
 
+        counted = rapid_from is not None or rapid_to is not None
         return choose_piece_roll(sc, psi, lambda r: _plan_path(r, options, label, within),
-                                 options.roll, label, rolls,
-                                 None if rapid_from is None else approach)
+                                 options.roll, label, rolls, rapids if counted else None)
+
+    def next_start(k: int, seed: FloatArray | None) -> FloatArray | None:
+        """Free roll: where the joint rapids after item ``k`` (a contour) will go."""
+        if rolls is None or options.rapids != "joint":
+            return None
+        return _next_contour_start(base, items, k, options, seed, configuration)
 
     share = 1.0 / (len(items) + 1)  # per item; the last share: assembling and the check
     for k, item in enumerate(items):
@@ -242,7 +256,9 @@ def plan_program(
                     sc = _piece_scenario(base, paths, j, options, q_prev, configuration)
                     within = part(progress, (k + j / len(paths)) * share,
                                   (k + (j + 1) / len(paths)) * share)
-                    sc, plan = plan_piece(sc, label, within)
+                    last = j == len(paths) - 1
+                    sc, plan = plan_piece(sc, label, within,
+                                          rapid_to=next_start(k, q_prev) if last else None)
                 assert sc.ik is not None
                 configuration = sc.ik.configuration
                 _check_join(q_prev, plan.joints.q[0], where, sc)
@@ -290,7 +306,8 @@ def plan_program(
             if rolls is not None:  # its roll first: a joint rapid reaches any start pose
                 psi = None
                 label = f"contour {nxt.index + 1} (from {path.segments[0].source})"
-                ahead[k + 1] = sc, _ = plan_piece(sc, label, None, q_prev)
+                after = next_start(k + 1, q_prev) if len(first_pieces) == 1 else None
+                ahead[k + 1] = sc, _ = plan_piece(sc, label, None, q_prev, after)
             target = _start_pose(sc)
         else:
             target = _ik_at(base, a, b, q_prev, configuration, rapid.tool_axis)
@@ -346,6 +363,28 @@ def _seeded(sc: Scenario, q_prev: FloatArray | None) -> Scenario:
         return sc
     return replace(sc, ik=IkOptions(configuration=sc.ik.configuration,
                                     seed=tuple(float(x) for x in q_prev)))
+
+
+def _next_contour_start(base: Scenario, items: tuple[Item, ...], k: int,
+                        options: ProgramOptions, seed: FloatArray | None,
+                        configuration: object) -> FloatArray | None:
+    """The constant-orientation start pose of the first contour after item ``k`` (None:
+    none), next to ``seed``."""
+    nxt = next((i for i in items[k + 1:] if isinstance(i, Contour)), None)
+    if nxt is None:
+        return None
+    plain = replace(options, roll=None)
+    return _start_pose(_piece_scenario(with_axis(base, None), _pieces(nxt, base, options), 0,
+                                       plain, seed, configuration))
+
+
+def _end_pose(sc: Scenario) -> FloatArray:
+    """The joint angles at the end of the scenario's path, on the branch nearest to its
+    start (a cheap estimate of where its plan ends)."""
+    jp = joint_path(sc.curve, sc.robot, sc.placement, np.array([sc.arc.length]), arc=sc.arc,
+                    options=sc.ik)
+    result: FloatArray = jp.q[-1]
+    return result
 
 
 def _start_pose(sc: Scenario) -> FloatArray:

@@ -14,9 +14,11 @@ over the piece's arc length), searched by the piece planner's own time
   roll held at that angle is its reference, planned first);
 - a linear rapid holds the roll it starts with (no search).
 
-A free start's search counts the joint rapid that reaches it (ruckig's time from where the
-move before ended) with the piece's planner time: a roll that saves a little on the piece can
-cost more on the rapid to it.
+A piece's search counts the joint rapids its roll changes with its planner time (ruckig's
+times): the rapid that reaches a free start from where the move before ended, and the rapid
+from a contour's last piece to the next contour's start (its constant-orientation pose, an
+estimate: that start is searched later). A roll that saves a little on the piece can cost more
+on the rapids (a pocket's roll of 16.9 deg saved 3 ms and cost 185 ms on the rapid after it).
 
 The search's best roll is verified like every plan; if it fails, the reference roll's plan is
 kept. Piece by piece this is greedy: a roll that ends a piece at an angle that suits it may
@@ -121,8 +123,9 @@ def choose_piece_roll(
     log : RollLog
         Appended to.
     approach : callable, optional
-        ``approach(scenario) -> s``: the time to reach a roll's start pose (the joint rapid
-        to a piece whose start is free), added to its planner time in the search.
+        ``approach(scenario) -> s``: the time of the joint rapids a roll changes (to a piece
+        whose start is free, and from a contour's last piece to the next contour), added to
+        its planner time in the search.
 
     Returns
     -------
@@ -141,7 +144,7 @@ def choose_piece_roll(
         "pinned_start_deg": _deg(pinned),
         "reference_s": _time(search.constant.machining_time),
         "searched_s": _time(search.best.machining_time),
-        "with_rapid_to_start": approach is not None,
+        "rapids_counted": approach is not None,
         "evaluations": search.evaluations,
         "refused": search.refused,
     }
