@@ -14,9 +14,9 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
+from _program_oracle import assert_backward_differences_hold, tcp_in_base
 from nurbsplan.geometry.examples import star
 from nurbsplan.jobs import load_job
 from nurbsplan.machining import MOTIONS, ProgramOptions, plan_program
@@ -24,7 +24,6 @@ from nurbsplan.program_roll import RollPolicy
 from nurbsplan.program_run import compute_program, program_summary
 from nurbsplan.programs.build import program_path
 from nurbsplan.programs.moves import Arc, Line, Move, Program, Spline
-from nurbsplan.robot.model import pinocchio_model
 from nurbsplan.roll_search import RollObjective, search_roll
 from nurbsplan.scenario import Scenario, anchored, scenario_from_job
 
@@ -78,18 +77,12 @@ def planned(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untype
 
 
 def _roll_angles(sc: Scenario, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pinocchio FK of the samples (the URDF's flange frame, then the job's tool offset): TCP
-    (workpiece frame), tool z axis (base) and the roll about it from the constant orientation
-    (rad)."""
-    model = pinocchio_model(sc.robot)
-    data = model.createData()
-    fid = model.getFrameId(sc.robot.tool_frame)
+    """Pinocchio FK of the samples: TCP (workpiece frame), tool z axis (base) and the roll
+    about it from the constant orientation (rad)."""
     w = sc.placement.workpiece_in_base
     r0 = sc.placement.tool_rotation_in_base
     xyz, z, psi = [], [], []
-    for qk in q:
-        pin.framesForwardKinematics(model, data, qk)
-        tcp = data.oMf[fid].homogeneous @ sc.placement.tool_in_flange  # flange -> TCP
+    for tcp in tcp_in_base(sc, q):
         xyz.append(w[:3, :3].T @ (tcp[:3, 3] - w[:3, 3]))
         z.append(tcp[:3, 2])
         local = r0.T @ tcp[:3, :3]  # Rz(psi) when the axis is the constant one
@@ -142,13 +135,8 @@ def test_the_roll_turns_the_tool_about_its_own_axis_only(planned) -> None:  # ty
 
 def test_every_sample_holds_the_limits_by_backward_differences(planned) -> None:  # type: ignore[no-untyped-def]
     sc, _, rolled, _ = planned
-    lim, period = sc.limits, sc.period
-    q = rolled.joints.q
-    padded = np.concatenate([np.repeat(q[:1], 3, axis=0), q, np.repeat(q[-1:], 3, axis=0)])
-    for order, bound in ((1, lim.velocity), (2, lim.acceleration), (3, lim.jerk)):
-        d = np.diff(padded, order, axis=0) / period**order
-        assert np.max(np.abs(d) / bound) <= 1 + 1e-6
-    assert np.all(q >= lim.lower) and np.all(q <= lim.upper)
+    assert_backward_differences_hold(sc, rolled.joints.q)
+    lim, period, q = sc.limits, sc.period, rolled.joints.q
     # consecutive samples never jump: the joins between pieces are continuous
     assert np.max(np.abs(np.diff(q, axis=0))) <= np.max(lim.velocity) * period * (1 + 1e-6)
 

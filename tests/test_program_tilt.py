@@ -12,15 +12,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
+from _program_oracle import assert_backward_differences_hold, tcp_in_base
 from nurbsplan.cli import main
 from nurbsplan.errors import InfeasibleError, InvalidInputError
 from nurbsplan.jobs import load_job
 from nurbsplan.machining import MOTIONS
 from nurbsplan.program_run import compute_program, program_summary
-from nurbsplan.robot.model import pinocchio_model
 
 LEAD, TILT = 5.0, -3.0  # deg
 
@@ -45,9 +44,6 @@ def test_every_sample_leans_the_tool_by_the_lead_and_tilt_angles(tmp_path: Path)
     # tool turns, jumps there)
     feeds = [p for p in plan.pieces if p.kind == "feed"]
     assert [p.contour for p in feeds] == [0, 0, 0, 0, 1, 1]
-    model = pinocchio_model(sc.robot)
-    data = model.createData()
-    fid = model.getFrameId(sc.robot.tool_frame)
     w = sc.placement.workpiece_in_base
     lead, tilt = np.radians(LEAD), np.radians(TILT)
     n = np.array([0.0, 0.0, 1.0])
@@ -72,20 +68,13 @@ def test_every_sample_leans_the_tool_by_the_lead_and_tilt_angles(tmp_path: Path)
             a = np.repeat(expected(feeds[k + 1])[:1], len(piece.plan.joints.q), axis=0)
         else:
             a = expected(piece)
-        for qk, ak in zip(piece.plan.joints.q, a, strict=True):
-            pin.framesForwardKinematics(model, data, qk)
-            tcp = data.oMf[fid].homogeneous @ sc.placement.tool_in_flange
+        for tcp, ak in zip(tcp_in_base(sc, piece.plan.joints.q), a, strict=True):
             z_work = w[:3, :3].T @ tcp[:3, 2]
             worst = max(worst, float(np.linalg.norm(np.cross(z_work, -ak))))
             assert float(z_work @ -ak) > 0.0
     assert worst < 1e-9
     # every sample of the whole program within the limits, by backward differences
-    lim, period = sc.limits, sc.period
-    q = plan.joints.q
-    padded = np.concatenate([np.repeat(q[:1], 3, axis=0), q, np.repeat(q[-1:], 3, axis=0)])
-    for order, bound in ((1, lim.velocity), (2, lim.acceleration), (3, lim.jerk)):
-        diff = np.diff(padded, order, axis=0) / period**order
-        assert np.max(np.abs(diff) / bound) <= 1 + 1e-6
+    assert_backward_differences_hold(sc, plan.joints.q)
     cutting = plan.motion != MOTIONS.index("rapid")
     assert np.all(np.isfinite(plan.feedrate[cutting]))
 
@@ -126,18 +115,13 @@ def test_a_program_s_tool_vectors_are_held_at_every_sample(tmp_path: Path) -> No
             ((0, 0, 1), (0, 0, 1), (0.1, 0, 1), (0.2, 0.05, 1), (0, -0.1, 1))]
     feeds = [p for p in plan.pieces if p.kind == "feed"]
     assert len(feeds) == 4  # plunge, three lines
-    model = pinocchio_model(sc.robot)
-    data = model.createData()
-    fid = model.getFrameId(sc.robot.tool_frame)
     w = sc.placement.workpiece_in_base
     for k, piece in enumerate(feeds):
         assert piece.plan is not None
         a0, a1 = unit[k], unit[k + 1]
         normal = np.cross(a0, a1)
         axes = []
-        for qk in piece.plan.joints.q:
-            pin.framesForwardKinematics(model, data, qk)
-            tcp = data.oMf[fid].homogeneous @ sc.placement.tool_in_flange
+        for tcp in tcp_in_base(sc, piece.plan.joints.q):
             axes.append(-(w[:3, :3].T @ tcp[:3, 2]))  # the tool axis: tip towards spindle
         axes_arr = np.array(axes)
         assert np.linalg.norm(np.cross(axes_arr[0], a0)) < 1e-9

@@ -245,7 +245,7 @@ def plan_program(
         if progress is not None and k:
             progress(k * share)
         if isinstance(item, Contour):
-            paths = _pieces(item, base, options)
+            paths = _pieces(item, options)
             for j, path in enumerate(paths):
                 where = (f"contour {item.index + 1} (from {path.segments[0].source})"
                          if path.segments[0].source else f"contour {item.index + 1}")
@@ -300,7 +300,7 @@ def plan_program(
             configuration = first.ik.configuration
         nxt = items[k + 1] if k + 1 < len(items) else None
         if isinstance(nxt, Contour):  # the rapid ends where the next contour starts
-            first_pieces = _pieces(nxt, base, options)
+            first_pieces = _pieces(nxt, options)
             path = first_pieces[0]
             sc = _piece_scenario(base, first_pieces, 0, options, q_prev, configuration)
             if rolls is not None:  # its roll first: a joint rapid reaches any start pose
@@ -339,7 +339,7 @@ def _piece_scenario(base: Scenario, paths: tuple[Path, ...], j: int, options: Pr
     return sc
 
 
-def _pieces(contour: Contour, base: Scenario, options: ProgramOptions) -> tuple[Path, ...]:
+def _pieces(contour: Contour, options: ProgramOptions) -> tuple[Path, ...]:
     """A contour's pieces: cut at its stops; in constant mode where F changes too (one F per
     S-curve); with lead/tilt angles at its G1 joints too (the tool axis's rate jumps with the
     curvature there, and with it the joint velocities, which only a stop can take)."""
@@ -353,7 +353,7 @@ def _first_contour_start(base: Scenario, items: tuple[Item, ...], options: Progr
     contour = next((i for i in items if isinstance(i, Contour)), None)
     if contour is None:
         return None
-    paths = _pieces(contour, base, options)
+    paths = _pieces(contour, options)
     return _start_pose(_piece_scenario(base, paths, 0, options, None, configuration))
 
 
@@ -374,7 +374,7 @@ def _next_contour_start(base: Scenario, items: tuple[Item, ...], k: int,
     if nxt is None:
         return None
     plain = replace(options, roll=None)
-    return _start_pose(_piece_scenario(with_axis(base, None), _pieces(nxt, base, options), 0,
+    return _start_pose(_piece_scenario(with_axis(base, None), _pieces(nxt, options), 0,
                                        plain, seed, configuration))
 
 
