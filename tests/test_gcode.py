@@ -725,6 +725,12 @@ ERRORS = [
                          ids=[f"{c[2]}-{i}" for i, c in enumerate(ERRORS)])  # fmt: skip
 def test_refusals_name_the_line_and_the_word(program: str, line: int, word: str,
                                              why: str) -> None:  # fmt: skip
+    assert_refused(program, line, word, why)
+
+
+def assert_refused(program: str, line: int, word: str, why: str) -> None:
+    """The program is refused in one line naming ``t.ngc:LINE``, the word, why and what was
+    expected."""
     with pytest.raises(InvalidInputError) as info:
         parse_gcode(program + "\n", source="t.ngc")
     message = str(info.value)

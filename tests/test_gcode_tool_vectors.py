@@ -26,6 +26,7 @@ from nurbsplan.programs.chaining import reversed_move
 from nurbsplan.programs.gcode import parse_gcode, read_gcode
 from nurbsplan.programs.moves import Line, Move, Program
 from nurbsplan.robot.axis_points import AxisPoints
+from test_gcode import assert_refused
 
 DATA = Path(__file__).resolve().parent / "data"
 # Normalising the same three numbers two ways (hypot vs. numpy's norm): a few ulp.
@@ -213,12 +214,7 @@ REFUSALS = [
                          ids=[f"{c[2]}-{i}" for i, c in enumerate(REFUSALS)])  # fmt: skip
 def test_refusals_name_the_line_and_the_word(program: str, line: int, word: str,
                                              why: str) -> None:  # fmt: skip
-    with pytest.raises(InvalidInputError) as info:
-        parse_gcode(program + "\n", source="t.ngc")
-    message = str(info.value)
-    assert "\n" not in message
-    assert message.startswith(f"t.ngc:{line}: word {word}: "), message
-    assert why in message and "; expected " in message, message
+    assert_refused(program, line, word, why)
 
 
 def test_rotary_words_point_to_tool_vectors() -> None:
